@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+#pragma once
+
+#include <rendergirl/device.h>
+#include <rendergirl/frame.h>
+#include <rendergirl/scene.h>
+#include <rendergirl/settings.h>
+#include <rendergirl/snapshot.h>
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace rg {
+
+/// Receives the completed fraction (0..1) after each launch, on the render thread.
+using ProgressFn = std::function<void(float fraction)>;
+
+/// Timing and counts of the last render.
+struct RenderStats {
+  double uploadMs = 0.0;
+  double kernelMs = 0.0;     ///< sum of profiled kernel times
+  double totalMs = 0.0;      ///< host clock around the whole render
+  uint64_t primaryRays = 0;  ///< camera rays traced
+  uint32_t launches = 0;
+};
+
+/// Renders SceneSnapshots through OpenCL on one device. No OpenCL work is done
+/// in the destructor's absence of Shutdown(): call Shutdown() (or let the
+/// RenderGirlShared facade do so) before the ICD loader unloads.
+class Renderer {
+ public:
+  Renderer();
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  /// Opens the device chosen by `spec` (see SelectDevice), builds (or loads from
+  /// the on-disk cache) the kernels. Throws rg::Error with the compiler log on a
+  /// build failure, or naming the spec when no device matches.
+  void Open(const std::string& spec = {});
+  /// True after a successful Open().
+  bool IsOpen() const;
+  /// The open device; throws when none is open.
+  const DeviceInfo& Device() const;
+  /// Releases every OpenCL object. Idempotent.
+  void Shutdown();
+
+  /// Renders the snapshot. Checks settings before allocating anything. On
+  /// Cancel() returns the samples finished so far with Frame::complete false.
+  Frame Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
+               const ProgressFn& progress = {});
+  /// Closest (or any, with anyHit) hits of arbitrary rays; for tests and benchmarks.
+  std::vector<RgHit> Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, bool anyHit = false);
+  /// Times `repeat` launches of closest-hit primary rays without shading;
+  /// returns per-launch kernel milliseconds.
+  std::vector<double> TimeTraceOnly(const SceneSnapshot& snapshot, const Camera& camera,
+                                    const RenderSettings& settings, uint32_t repeat);
+  /// Asks a render in progress (on another thread) to stop after the current launch.
+  void Cancel();
+  /// Figures of the last Render().
+  const RenderStats& LastStats() const;
+  /// Runs the layout probe kernel: sizeof of each shared struct on the device,
+  /// in the order listed in kernels/rg_probe.cl.
+  std::vector<uint32_t> ProbeLayout();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace rg

@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+#pragma once
+
+#include <rendergirl/math.h>
+
+#include <cstdint>
+#include <string>
+
+namespace rg {
+
+/// How the acceleration structure is built and walked.
+enum class BvhMode {
+  Paper,  ///< the 2016 method: object leaves, median split on X/Y alternately, stackless
+  Sah,    ///< binned-SAH bottom level per mesh, SAH top level over instances, stackless
+};
+
+/// "paper" or "sah".
+const char* BvhModeName(BvhMode mode);
+/// Parses "paper" / "sah"; throws rg::Error naming the value otherwise.
+BvhMode ParseBvhMode(const std::string& name);
+
+/// AOV bits for RenderSettings::aovs.
+enum AovFlags : uint32_t {
+  kAovNone = 0,
+  kAovDepth = 1,
+  kAovNormal = 2,
+  kAovObject = 4,
+  kAovTriangle = 8,
+};
+
+/// Per-render options.
+struct RenderSettings {
+  uint32_t width = 800;
+  uint32_t height = 600;
+  uint32_t spp = 1;       ///< stratified samples per pixel
+  uint32_t maxDepth = 4;  ///< reflection/refraction bounces (0..8)
+  BvhMode bvh = BvhMode::Sah;
+  uint32_t aovs = kAovNone;
+  /// Largest accepted width * height (guards against absurd sizes before any allocation).
+  static constexpr uint64_t kMaxPixels = 16384ull * 16384ull;
+  static constexpr uint32_t kMaxDimension = 32768;
+  static constexpr uint32_t kMaxSpp = 65536;
+};
+
+/// Throws rg::Error naming the offending value when settings are out of range.
+void ValidateSettings(const RenderSettings& settings);
+
+}  // namespace rg

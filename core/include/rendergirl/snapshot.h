@@ -1,0 +1,84 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+#pragma once
+
+#include <rendergirl/scene.h>
+#include <rendergirl/settings.h>
+
+#include "../../../kernels/shared/rg_types.h"
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <tuple>
+#include <vector>
+
+namespace rg {
+
+/// Figures of a built acceleration structure.
+struct BvhStats {
+  BvhMode mode = BvhMode::Sah;
+  uint64_t topNodes = 0;
+  uint64_t bottomNodes = 0;
+  uint64_t leaves = 0;           ///< bottom-level leaves (paper mode: top-level leaves)
+  uint32_t maxDepth = 0;         ///< deepest bottom-level leaf (paper: top level)
+  uint64_t triangles = 0;        ///< triangles placed in leaves
+  uint64_t skippedDegenerate = 0;  ///< zero-area triangles left out
+  uint64_t skippedNonFinite = 0;   ///< triangles with NaN/inf vertices left out
+  double topSahCost = 0.0;       ///< SAH cost of the top level
+  double bottomSahCost = 0.0;    ///< triangle-count-weighted SAH cost of the bottom levels
+  double buildMs = 0.0;          ///< time spent building in this call (cached levels cost nothing)
+  uint32_t meshesRebuilt = 0;    ///< bottom levels built in this call (others came from the cache)
+};
+
+/// The scene flattened into the shared device layout: plain arrays the
+/// renderer uploads as they are.
+struct SceneSnapshot {
+  BvhMode mode = BvhMode::Sah;
+  std::vector<RgBvhNode> topNodes;
+  std::vector<RgBvhNode> bottomNodes;  ///< empty in paper mode
+  std::vector<RgTriangle> triangles;   ///< grouped per mesh, in leaf order
+  std::vector<RgMesh> meshes;
+  std::vector<RgInstance> instances;
+  std::vector<RgFace> faces;           ///< load order
+  std::vector<float> normals;          ///< 4 floats per normal; empty when the scene has none
+  std::vector<RgMaterial> materials;
+  std::vector<RgLight> lights;
+  Bounds bounds;
+  Vec3 world;
+  BvhStats stats;
+
+  /// Bytes of geometry and shading data (without BVH nodes).
+  uint64_t SceneBytes() const;
+  /// Bytes of BVH nodes at both levels.
+  uint64_t BvhBytes() const;
+};
+
+/// Turns a Scene into a SceneSnapshot. Keeps the bottom levels it built and
+/// reuses them for every instance and later call until the mesh changes
+/// (keyed by scene uid, mesh index, mesh version and mode).
+class SnapshotBuilder {
+ public:
+  SnapshotBuilder();
+  ~SnapshotBuilder();
+  SnapshotBuilder(const SnapshotBuilder&) = delete;
+  SnapshotBuilder& operator=(const SnapshotBuilder&) = delete;
+
+  /// Builds (or reuses) the acceleration structures and gathers every buffer.
+  SceneSnapshot Build(const Scene& scene, BvhMode mode);
+  /// Drops every cached bottom level.
+  void ClearCache();
+
+ private:
+  struct CachedMesh;
+  std::map<std::tuple<uint64_t, uint32_t, int>, std::shared_ptr<CachedMesh>> m_cache;
+};
+
+/// Converts a material to the device layout (illum decides reflection and refraction).
+RgMaterial ToDeviceMaterial(const Material& m);
+/// Converts a light to the device layout.
+RgLight ToDeviceLight(const Light& l);
+/// Precomputes the device camera for an image size; throws rg::Error when the
+/// camera is degenerate (position == target, up parallel to the view, fov out of (0, 180)).
+RgCamera MakeDeviceCamera(const Camera& camera, uint32_t width, uint32_t height);
+
+}  // namespace rg

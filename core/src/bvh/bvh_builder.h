@@ -1,0 +1,84 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+// Builders of both BVH levels (pure C++, no OpenCL) and their flattening into
+// the shared escape-index traversal array (RgBvhNode, see kernels/shared/rg_types.h).
+#pragma once
+
+#include <rendergirl/math.h>
+#include <rendergirl/scene.h>
+
+#include "../../../kernels/shared/rg_types.h"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace rg::bvh {
+
+/// SAH cost model shared by every builder and by SahCost().
+inline constexpr double kTraversalCost = 1.0;
+inline constexpr double kIntersectionCost = 1.0;
+/// Bins per axis of the binned SAH builder.
+inline constexpr int kSahBins = 16;
+/// Largest leaf of the SAH bottom level (also bounded by RG_LEAF_MAX_TRIS).
+inline constexpr uint32_t kMaxLeafTriangles = 4;
+
+/// How a bottom level chooses its splits.
+enum class BlasSplit {
+  Sah,     ///< binned SAH over triangle centroids (the `sah` mode)
+  Median,  ///< median of centroids on the widest axis (a baseline for tests)
+};
+
+/// A bottom level: nodes with escape indices and leaf ranges local to the
+/// mesh (0-based), and the mesh's usable triangles in leaf order.
+struct BottomLevel {
+  std::vector<RgBvhNode> nodes;
+  std::vector<RgTriangle> triangles;  ///< RgTriangle.id = firstTriangleId + index within the mesh
+  uint64_t skippedDegenerate = 0;     ///< zero-area triangles left out
+  uint64_t skippedNonFinite = 0;      ///< triangles with a NaN/inf vertex left out
+  uint64_t leaves = 0;
+  uint32_t maxDepth = 0;
+  double sahCost = 0.0;               ///< SahCost(nodes)
+  Bounds bounds;                      ///< bounds of the triangles kept
+};
+
+/// Builds a bottom level over `triangles`, whose vertex indices point into
+/// `vertices` (object space). Degenerate and non-finite triangles are left out
+/// and counted; they never enter a bounding box.
+BottomLevel BuildBottomLevel(std::span<const Vec3> vertices, std::span<const Triangle> triangles,
+                             uint32_t firstTriangleId, BlasSplit split = BlasSplit::Sah);
+
+/// Paper mode has no bottom level: the usable triangles in load order, no nodes.
+BottomLevel GatherTriangles(std::span<const Vec3> vertices, std::span<const Triangle> triangles,
+                            uint32_t firstTriangleId);
+
+/// A top level over instances; leaf payload = instance index.
+struct TopLevel {
+  std::vector<RgBvhNode> nodes;
+  uint64_t leaves = 0;
+  uint32_t maxDepth = 0;
+  double sahCost = 0.0;
+};
+
+/// Binned SAH top level, one instance per leaf. Instances whose bounds are not
+/// Valid() (empty meshes) are left out.
+TopLevel BuildTopLevelSah(std::span<const Bounds> instanceBounds);
+
+/// The 2016 method: one object per leaf, split at the median of object centres,
+/// on X at even depths and Y at odd depths, flattened pre-order with escape indices.
+TopLevel BuildTopLevelPaper(std::span<const Bounds> instanceBounds);
+
+/// SAH cost of a flattened tree: sum over inner nodes of A(n)/A(root) * kTraversalCost
+/// plus over leaves of A(n)/A(root) * kIntersectionCost * count, where count is
+/// the triangle count of a bottom-level leaf, or 1 for a top-level leaf (topLevel).
+double SahCost(std::span<const RgBvhNode> nodes, bool topLevel);
+
+/// Leaf payload helpers for bottom levels.
+inline int32_t EncodeLeaf(uint32_t first, uint32_t count) {
+  return static_cast<int32_t>((first << RG_LEAF_COUNT_BITS) | count);
+}
+/// First triangle of a bottom-level leaf payload.
+inline uint32_t LeafFirst(int32_t payload) { return static_cast<uint32_t>(payload) >> RG_LEAF_COUNT_BITS; }
+/// Triangle count of a bottom-level leaf payload.
+inline uint32_t LeafCount(int32_t payload) { return static_cast<uint32_t>(payload) & RG_LEAF_MAX_TRIS; }
+
+}  // namespace rg::bvh

@@ -1,0 +1,169 @@
+/* SPDX-License-Identifier: LGPL-3.0-or-later */
+/* Every struct that crosses the host/device boundary, written once.
+ * Rules: no float3 (16 bytes on the device, 12 on the host), no bool, size_t,
+ * pointers or bit-fields; explicit padding; sizes are multiples of 16. */
+#ifndef RG_TYPES_H
+#define RG_TYPES_H
+
+#include "rg_compat.h"
+
+#define RG_INVALID_ID 0xFFFFFFFFu
+#define RG_MAX_DEPTH_LIMIT 8
+
+/* Leaf payload of a bottom-level node: first triangle << RG_LEAF_COUNT_BITS | count. */
+#define RG_LEAF_COUNT_BITS 4
+#define RG_LEAF_MAX_TRIS 15
+#define RG_INNER_NODE (-1)
+
+/* BVH modes (RgRenderParams.bvh_mode). */
+#define RG_BVH_PAPER 0
+#define RG_BVH_SAH 1
+
+/* Light types. */
+#define RG_LIGHT_POINT 0
+#define RG_LIGHT_SUN 1
+#define RG_LIGHT_SPOT 2
+
+/* Instance flags. */
+#define RG_INSTANCE_IDENTITY 1u
+
+/* AOV flags (RgRenderParams.aov_flags). */
+#define RG_AOV_DEPTH 1u
+#define RG_AOV_NORMAL 2u
+#define RG_AOV_OBJECT 4u
+#define RG_AOV_TRIANGLE 8u
+
+/* One node of a flattened, pre-order BVH ("traversal array"). On a miss, or
+ * after a leaf, the walk jumps to `escape`; on a hit of an inner node it goes
+ * to the next entry. An escape equal to the node count ends the walk.
+ * payload: RG_INNER_NODE for inner nodes; in a top level the instance index;
+ * in a bottom level (first << RG_LEAF_COUNT_BITS) | count of a triangle range. */
+typedef struct RgBvhNode {
+  float lo_x, lo_y, lo_z;
+  rg_int escape;
+  float hi_x, hi_y, hi_z;
+  rg_int payload;
+} RgBvhNode;
+
+/* A triangle as intersected: the exact vertices (edges would round and break
+ * watertightness) and its load-order id. Stored in bottom-level leaf order. */
+typedef struct RgTriangle {
+  float ax, ay, az;
+  rg_uint id;
+  float bx, by, bz;
+  rg_uint pad0;
+  float cx, cy, cz;
+  rg_uint pad1;
+} RgTriangle;
+
+/* Per-triangle shading data in load order (indexed by RgTriangle.id). */
+typedef struct RgFace {
+  rg_int n0, n1, n2; /* normal indices, -1 for none (flat shading) */
+  rg_uint material;
+} RgFace;
+
+/* A mesh: a range of bottom-level nodes and of triangles. */
+typedef struct RgMesh {
+  rg_uint node_offset;
+  rg_uint node_count;
+  rg_uint tri_offset;
+  rg_uint tri_count;
+} RgMesh;
+
+/* An instance of a mesh. world_to_object is a row-major 3x4 affine matrix;
+ * normals go to world space through the transpose of its 3x3 part. */
+typedef struct RgInstance {
+  float w2o[12];
+  rg_uint mesh;
+  rg_uint flags;
+  rg_uint pad0, pad1;
+} RgInstance;
+
+typedef struct RgMaterial {
+  float kd_r, kd_g, kd_b, ns;
+  float ks_r, ks_g, ks_b, ni;
+  float ke_r, ke_g, ke_b, dissolve;
+  rg_uint illum;
+  float reflectivity; /* mirror weight, from Ks when illum asks for reflection */
+  float transmission; /* refracted weight, from 1 - d when illum asks for it */
+  rg_uint fresnel;    /* 1: weights follow Schlick's Fresnel term */
+} RgMaterial;
+
+typedef struct RgLight {
+  float px, py, pz;
+  rg_uint type;
+  float dx, dy, dz; /* direction the light travels (sun, spot) */
+  float intensity;
+  float r, g, b;
+  float cos_inner;
+  float cos_outer;
+  float pad0, pad1, pad2;
+} RgLight;
+
+/* Pinhole camera, precomputed on the host: right and up are scaled so that
+ * pixel-plane offsets map to directions directly. */
+typedef struct RgCamera {
+  float px, py, pz;
+  rg_uint width;
+  float fx, fy, fz; /* forward, unit */
+  rg_uint height;
+  float rx, ry, rz; /* right * tan(fov/2) * aspect */
+  float pad0;
+  float ux, uy, uz; /* true up * tan(fov/2) */
+  float pad1;
+} RgCamera;
+
+typedef struct RgRay {
+  float ox, oy, oz, tmin;
+  float dx, dy, dz, tmax;
+} RgRay;
+
+typedef struct RgHit {
+  float t, u, v;
+  rg_uint triangle; /* load-order id, RG_INVALID_ID on a miss */
+  rg_uint instance; /* RG_INVALID_ID on a miss */
+  rg_uint pad0, pad1, pad2;
+} RgHit;
+
+/* Per-launch parameters, passed by value. */
+typedef struct RgRenderParams {
+  RgCamera camera;
+  rg_uint y0, rows;           /* band of rows rendered by this launch */
+  rg_uint sample, spp;        /* sample index rendered by this launch, and total */
+  rg_uint max_depth;
+  rg_uint light_count;
+  rg_uint bvh_mode;
+  rg_uint aov_flags;
+  rg_uint top_node_count;
+  rg_uint instance_count;
+  rg_uint seed;
+  rg_uint pad0;
+  float world_r, world_g, world_b;
+  float pad1;
+} RgRenderParams;
+
+/* Sizes of every shared struct, reported by the layout probe kernel and
+ * compared with the host's in a device test. */
+#define RG_LAYOUT_PROBE_COUNT 11
+
+#ifdef __cplusplus
+#include <cstddef>
+static_assert(sizeof(RgBvhNode) == 32, "RgBvhNode layout");
+static_assert(offsetof(RgBvhNode, escape) == 12 && offsetof(RgBvhNode, payload) == 28, "RgBvhNode offsets");
+static_assert(sizeof(RgTriangle) == 48 && offsetof(RgTriangle, id) == 12 && offsetof(RgTriangle, cx) == 32,
+              "RgTriangle layout");
+static_assert(sizeof(RgFace) == 16 && offsetof(RgFace, material) == 12, "RgFace layout");
+static_assert(sizeof(RgMesh) == 16, "RgMesh layout");
+static_assert(sizeof(RgInstance) == 64 && offsetof(RgInstance, mesh) == 48, "RgInstance layout");
+static_assert(sizeof(RgMaterial) == 64 && offsetof(RgMaterial, illum) == 48, "RgMaterial layout");
+static_assert(sizeof(RgLight) == 64 && offsetof(RgLight, cos_inner) == 44, "RgLight layout");
+static_assert(sizeof(RgCamera) == 64 && offsetof(RgCamera, width) == 12 && offsetof(RgCamera, ux) == 48,
+              "RgCamera layout");
+static_assert(sizeof(RgRay) == 32 && offsetof(RgRay, dx) == 16, "RgRay layout");
+static_assert(sizeof(RgHit) == 32 && offsetof(RgHit, instance) == 16, "RgHit layout");
+static_assert(sizeof(RgRenderParams) == 128 && offsetof(RgRenderParams, y0) == 64 &&
+                  offsetof(RgRenderParams, world_r) == 112,
+              "RgRenderParams layout");
+#endif
+
+#endif /* RG_TYPES_H */

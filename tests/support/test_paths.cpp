@@ -1,0 +1,24 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+#include "support/test_paths.h"
+
+#include <filesystem>
+
+namespace rg::test {
+
+std::string BundledScene(const std::string& relative) {
+  return (std::filesystem::path(RG_SOURCE_DIR) / "scenes" / relative).string();
+}
+
+std::string SharedScene(const std::string& relative) {
+  auto p = std::filesystem::path(RG_SOURCE_DIR).parent_path() / "shared" / "scenes" / relative;
+  return std::filesystem::exists(p) ? p.string() : std::string();
+}
+
+std::string TempDir(const std::string& name) {
+  auto p = std::filesystem::temp_directory_path() / ("rendergirl_test_" + name);
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+
+}  // namespace rg::test

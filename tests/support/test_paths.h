@@ -1,0 +1,15 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+#pragma once
+
+#include <string>
+
+namespace rg::test {
+
+/// Absolute path of a file under the project's scenes/ folder.
+std::string BundledScene(const std::string& relative);
+/// Absolute path under ../shared/scenes (large scenes not bundled); empty when absent.
+std::string SharedScene(const std::string& relative);
+/// A fresh, empty temporary directory for one test.
+std::string TempDir(const std::string& name);
+
+}  // namespace rg::test
