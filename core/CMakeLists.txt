@@ -2,12 +2,14 @@
 file(GLOB RG_KERNEL_FILES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/kernels/*.cl ${PROJECT_SOURCE_DIR}/kernels/shared/*.h)
 set(RG_EMBEDDED ${CMAKE_CURRENT_BINARY_DIR}/kernels_embedded.cpp)
+string(REPLACE ";" "|" RG_KERNEL_FILES_ARG "${RG_KERNEL_FILES}")
 add_custom_command(
   OUTPUT ${RG_EMBEDDED}
   COMMAND ${CMAKE_COMMAND} -DOUT=${RG_EMBEDDED} -DROOT=${PROJECT_SOURCE_DIR}/kernels
-          "-DFILES=${RG_KERNEL_FILES}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
+          "-DFILES=${RG_KERNEL_FILES_ARG}" -P ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
   DEPENDS ${RG_KERNEL_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
-  COMMENT "Embedding OpenCL kernels")
+  COMMENT "Embedding OpenCL kernels"
+  VERBATIM)
 
 file(GLOB_RECURSE RG_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(rendergirl_core STATIC ${RG_CORE_SOURCES} ${RG_EMBEDDED})

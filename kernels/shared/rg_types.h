@@ -122,7 +122,8 @@ typedef struct RgHit {
   float t, u, v;
   rg_uint triangle; /* load-order id, RG_INVALID_ID on a miss */
   rg_uint instance; /* RG_INVALID_ID on a miss */
-  rg_uint pad0, pad1, pad2;
+  rg_uint slot;     /* index in the triangle array (for shading), RG_INVALID_ID on a miss */
+  rg_uint pad0, pad1;
 } RgHit;
 
 /* Per-launch parameters, passed by value. */
@@ -141,10 +142,6 @@ typedef struct RgRenderParams {
   float world_r, world_g, world_b;
   float pad1;
 } RgRenderParams;
-
-/* Sizes of every shared struct, reported by the layout probe kernel and
- * compared with the host's in a device test. */
-#define RG_LAYOUT_PROBE_COUNT 11
 
 #ifdef __cplusplus
 #include <cstddef>

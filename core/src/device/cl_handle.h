@@ -1,0 +1,74 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+// Move-only owners of OpenCL objects, and error translation into rg::Error.
+#pragma once
+
+#include <rendergirl/error.h>
+
+#include <CL/cl.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace rg::cl {
+
+/// Symbolic name of an OpenCL error code ("CL_OUT_OF_RESOURCES").
+const char* ErrorName(cl_int code);
+
+/// Throws rg::Error "OpenCL call failed: NAME (code) in CALL" when code != CL_SUCCESS.
+void Check(cl_int code, const char* call);
+
+/// Owns one OpenCL object; releases it exactly once.
+template <typename T, cl_int (*Release)(T)>
+class Handle {
+ public:
+  Handle() = default;
+  /// Takes ownership of an object created with refcount 1.
+  explicit Handle(T object) : m_object(object) {}
+  ~Handle() { Reset(); }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  Handle(Handle&& other) noexcept : m_object(std::exchange(other.m_object, nullptr)) {}
+  Handle& operator=(Handle&& other) noexcept {
+    if (this != &other) {
+      Reset();
+      m_object = std::exchange(other.m_object, nullptr);
+    }
+    return *this;
+  }
+  /// Releases the object now.
+  void Reset() {
+    if (m_object) Release(m_object);
+    m_object = nullptr;
+  }
+  /// The raw handle (still owned).
+  T Get() const { return m_object; }
+  /// True when an object is held.
+  explicit operator bool() const { return m_object != nullptr; }
+
+ private:
+  T m_object = nullptr;
+};
+
+using Context = Handle<cl_context, clReleaseContext>;
+using Queue = Handle<cl_command_queue, clReleaseCommandQueue>;
+using Program = Handle<cl_program, clReleaseProgram>;
+using Kernel = Handle<cl_kernel, clReleaseKernel>;
+using Memory = Handle<cl_mem, clReleaseMemObject>;
+using Event = Handle<cl_event, clReleaseEvent>;
+
+/// A platform/device pair found by enumeration.
+struct DeviceRef {
+  cl_platform_id platform = nullptr;
+  cl_device_id device = nullptr;
+};
+
+/// Every device of every platform in ListDevices() order (empty without a platform).
+std::vector<DeviceRef> EnumerateDevices();
+
+/// String-valued device query.
+std::string DeviceString(cl_device_id device, cl_device_info what);
+/// String-valued platform query.
+std::string PlatformString(cl_platform_id platform, cl_platform_info what);
+
+}  // namespace rg::cl

@@ -1,0 +1,89 @@
+/* SPDX-License-Identifier: LGPL-3.0-or-later */
+/* Entry points: thin wrappers over the shared headers, one work-item per pixel. */
+#include "shared/rg_probe.h"
+#include "shared/rg_render.h"
+
+#define RG_SCENE_ARGS                                                                                  \
+  __global const RgBvhNode *top, __global const RgBvhNode *bottom, __global const RgTriangle *tris,    \
+      __global const RgMesh *meshes, __global const RgInstance *instances
+#define RG_SHADE_ARGS                                                                                  \
+  __global const RgFace *faces, __global const float *normals, __global const RgMaterial *materials,   \
+      __global const RgLight *lights
+
+#define RG_SCENE_VIEW(p)                                                                               \
+  RgSceneView scene;                                                                                   \
+  scene.top = top;                                                                                     \
+  scene.bottom = bottom;                                                                               \
+  scene.tris = tris;                                                                                   \
+  scene.meshes = meshes;                                                                               \
+  scene.instances = instances;                                                                         \
+  scene.top_count = (p).top_node_count;                                                                \
+  scene.mode = (p).bvh_mode
+
+#define RG_SHADE_VIEW(p, has_normals)                                                                  \
+  RgShadeView shade;                                                                                   \
+  shade.faces = faces;                                                                                 \
+  shade.normals = normals;                                                                             \
+  shade.materials = materials;                                                                         \
+  shade.lights = lights;                                                                               \
+  shade.light_count = (p).light_count;                                                                 \
+  shade.has_normals = (has_normals);                                                                   \
+  shade.world = (float3)((p).world_r, (p).world_g, (p).world_b)
+
+/* Adds sample p.sample of every pixel in rows [p.y0, p.y0 + p.rows) to accum. */
+__kernel void rg_render_pass(RgRenderParams p, RG_SCENE_ARGS, RG_SHADE_ARGS, uint has_normals,
+                             __global float4 *accum) {
+  uint x = get_global_id(0);
+  uint row = get_global_id(1);
+  if (x >= p.camera.width || row >= p.rows) return;
+  uint y = p.y0 + row;
+  RG_SCENE_VIEW(p);
+  RG_SHADE_VIEW(p, has_normals);
+  float3 c = rg_render_sample(&scene, &shade, &p, x, y, p.sample);
+  size_t index = (size_t)y * p.camera.width + x;
+  accum[index] += (float4)(c, 1.0f);
+}
+
+/* AOVs of rows [p.y0, p.y0 + p.rows). */
+__kernel void rg_aov(RgRenderParams p, RG_SCENE_ARGS, RG_SHADE_ARGS, uint has_normals, __global float *depth,
+                     __global float4 *normal, __global uint *object, __global uint *triangle) {
+  uint x = get_global_id(0);
+  uint row = get_global_id(1);
+  if (x >= p.camera.width || row >= p.rows) return;
+  uint y = p.y0 + row;
+  RG_SCENE_VIEW(p);
+  RG_SHADE_VIEW(p, has_normals);
+  float3 n;
+  RgHit hit = rg_aov_pixel(&scene, &shade, &p, x, y, &n);
+  size_t index = (size_t)y * p.camera.width + x;
+  depth[index] = hit.t;
+  normal[index] = (float4)(n, 0.0f);
+  object[index] = hit.instance;
+  triangle[index] = hit.triangle;
+}
+
+/* Closest-hit primary rays of the whole image, no shading (benchmarks). */
+__kernel void rg_trace_camera(RgRenderParams p, RG_SCENE_ARGS, __global RgHit *hits) {
+  uint x = get_global_id(0);
+  uint y = get_global_id(1);
+  if (x >= p.camera.width || y >= p.camera.height) return;
+  RG_SCENE_VIEW(p);
+  float3 org = (float3)(p.camera.px, p.camera.py, p.camera.pz);
+  float3 dir = rg_camera_direction(&p.camera, (float)x + 0.5f, (float)y + 0.5f);
+  hits[(size_t)y * p.camera.width + x] = rg_trace(&scene, org, dir, 0.0f, INFINITY, 0);
+}
+
+/* Arbitrary rays (tests and benchmarks). */
+__kernel void rg_trace_rays(RgRenderParams p, RG_SCENE_ARGS, __global const RgRay *rays, uint count, uint any_hit,
+                            __global RgHit *hits) {
+  uint i = get_global_id(0);
+  if (i >= count) return;
+  RG_SCENE_VIEW(p);
+  RgRay r = rays[i];
+  hits[i] = rg_trace(&scene, (float3)(r.ox, r.oy, r.oz), (float3)(r.dx, r.dy, r.dz), r.tmin, r.tmax, (int)any_hit);
+}
+
+/* Sizes and offsets of the shared structs as this device lays them out. */
+__kernel void rg_probe(__global uint *out) {
+  if (get_global_id(0) == 0) rg_layout_probe(out);
+}

@@ -1,0 +1,126 @@
+/* SPDX-License-Identifier: LGPL-3.0-or-later */
+/* Stackless walks of the escape-index traversal arrays, both modes:
+ *  paper: top level over instances (median split), every triangle of a hit
+ *         leaf's mesh tested, as in the 2016 RenderGirl paper;
+ *  sah:   SAH top level over instances, then the instance's SAH bottom level.
+ * Hits at equal t are ordered by triangle id, then instance, so the answer
+ * does not depend on the order in which a mode happens to visit them. */
+#ifndef RG_TRAVERSE_H
+#define RG_TRAVERSE_H
+
+#include "rg_intersect.h"
+
+typedef struct RgSceneView {
+  RG_GLOBAL const RgBvhNode* top;
+  RG_GLOBAL const RgBvhNode* bottom;
+  RG_GLOBAL const RgTriangle* tris;
+  RG_GLOBAL const RgMesh* meshes;
+  RG_GLOBAL const RgInstance* instances;
+  rg_uint top_count;
+  rg_uint mode;
+} RgSceneView;
+
+RG_INLINE RgHit rg_miss(void) {
+  RgHit h;
+  h.t = RG_INFINITY;
+  h.u = 0.0f;
+  h.v = 0.0f;
+  h.triangle = RG_INVALID_ID;
+  h.instance = RG_INVALID_ID;
+  h.slot = RG_INVALID_ID;
+  h.pad0 = 0u;
+  h.pad1 = 0u;
+  return h;
+}
+
+RG_INLINE rg_float3 rg_xform_point(RG_GLOBAL const float* m, rg_float3 p) {
+  return rg_make_float3(m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
+                        m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]);
+}
+
+RG_INLINE rg_float3 rg_xform_vector(RG_GLOBAL const float* m, rg_float3 v) {
+  return rg_make_float3(m[0] * v.x + m[1] * v.y + m[2] * v.z, m[4] * v.x + m[5] * v.y + m[6] * v.z,
+                        m[8] * v.x + m[9] * v.y + m[10] * v.z);
+}
+
+/* World-space normal from an object-space one: the transpose of w2o's 3x3. */
+RG_INLINE rg_float3 rg_xform_normal(RG_GLOBAL const float* m, rg_float3 n) {
+  return rg_make_float3(m[0] * n.x + m[4] * n.y + m[8] * n.z, m[1] * n.x + m[5] * n.y + m[9] * n.z,
+                        m[2] * n.x + m[6] * n.y + m[10] * n.z);
+}
+
+/* Tests triangles [first, first + count) of the triangle array; returns 1 when
+ * any_hit found one (the caller stops), else 0. Updates *hit on a better hit. */
+RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
+                                rg_uint instance, float tmin, int any_hit, RgHit* hit) {
+  for (rg_uint i = first; i < first + count; ++i) {
+    RG_GLOBAL const RgTriangle* tri = s->tris + i;
+    float t, u, v;
+    /* Once a hit exists, accept t equal to it, so ties can be ordered below. */
+    float limit = hit->triangle == RG_INVALID_ID ? hit->t : hit->t * RG_SLAB_SCALE;
+    if (!rg_intersect_triangle(r, rg_make_float3(tri->ax, tri->ay, tri->az), rg_make_float3(tri->bx, tri->by, tri->bz),
+                               rg_make_float3(tri->cx, tri->cy, tri->cz), tmin, limit, &t, &u, &v))
+      continue;
+    int better = t < hit->t || (t == hit->t && (tri->id < hit->triangle ||
+                                               (tri->id == hit->triangle && instance < hit->instance)));
+    if (!better) continue;
+    hit->t = t;
+    hit->u = u;
+    hit->v = v;
+    hit->triangle = tri->id;
+    hit->instance = instance;
+    hit->slot = i;
+    if (any_hit) return 1;
+  }
+  return 0;
+}
+
+/* Closest hit (any_hit = 0) or any hit in (tmin, tmax). */
+RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
+  RgHit hit = rg_miss();
+  hit.t = tmax;
+  RgRayPre world = rg_ray_prepare(org, dir);
+  rg_uint i = 0u;
+  while (i < s->top_count) {
+    RG_GLOBAL const RgBvhNode* node = s->top + i;
+    if (!rg_intersect_node(&world, node, tmin, hit.t)) {
+      i = (rg_uint)node->escape;
+      continue;
+    }
+    if (node->payload == RG_INNER_NODE) {
+      ++i;
+      continue;
+    }
+    rg_uint instance = (rg_uint)node->payload;
+    RG_GLOBAL const RgInstance* inst = s->instances + instance;
+    RgRayPre local = world;
+    if ((inst->flags & RG_INSTANCE_IDENTITY) == 0u)
+      local = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
+    RgMesh mesh = s->meshes[inst->mesh];
+    if (s->mode == RG_BVH_PAPER) {
+      if (rg_test_triangles(s, &local, mesh.tri_offset, mesh.tri_count, instance, tmin, any_hit, &hit)) return hit;
+    } else {
+      rg_uint j = 0u;
+      while (j < mesh.node_count) {
+        RG_GLOBAL const RgBvhNode* bn = s->bottom + mesh.node_offset + j;
+        if (!rg_intersect_node(&local, bn, tmin, hit.t)) {
+          j = (rg_uint)bn->escape;
+          continue;
+        }
+        if (bn->payload == RG_INNER_NODE) {
+          ++j;
+          continue;
+        }
+        rg_uint first = mesh.tri_offset + ((rg_uint)bn->payload >> RG_LEAF_COUNT_BITS);
+        rg_uint count = (rg_uint)bn->payload & (rg_uint)RG_LEAF_MAX_TRIS;
+        if (rg_test_triangles(s, &local, first, count, instance, tmin, any_hit, &hit)) return hit;
+        j = (rg_uint)bn->escape;
+      }
+    }
+    i = (rg_uint)node->escape;
+  }
+  if (hit.triangle == RG_INVALID_ID) hit.t = RG_INFINITY;
+  return hit;
+}
+
+#endif /* RG_TRAVERSE_H */
