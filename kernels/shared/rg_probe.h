@@ -6,7 +6,7 @@
 
 #include "rg_types.h"
 
-#define RG_LAYOUT_PROBE_SIZE 23
+#define RG_LAYOUT_PROBE_SIZE 25
 #define RG_OFFSET_IN(var, field) ((rg_uint)((char*)&(var).field - (char*)&(var)))
 
 RG_INLINE void rg_layout_probe(RG_GLOBAL rg_uint* out) {
@@ -44,6 +44,8 @@ RG_INLINE void rg_layout_probe(RG_GLOBAL rg_uint* out) {
   out[20] = (rg_uint)sizeof(RgHit);
   out[21] = (rg_uint)sizeof(RgRenderParams);
   out[22] = RG_OFFSET_IN(params, world_r);
+  out[23] = RG_OFFSET_IN(hit, instance);
+  out[24] = RG_OFFSET_IN(inst, o2w);
 }
 
 #endif /* RG_PROBE_H */

@@ -23,7 +23,7 @@ RG_INLINE RgHit rg_aov_pixel(const RgSceneView* s, const RgShadeView* v, const R
   rg_float3 dir = rg_camera_direction(&p->camera, (float)x + 0.5f, (float)y + 0.5f);
   RgHit hit = rg_trace(s, org, dir, 0.0f, RG_INFINITY, 0);
   *normal = rg_make_float3(0.0f, 0.0f, 0.0f);
-  if (hit.triangle != RG_INVALID_ID) *normal = rg_surface(s, v, org, dir, hit).ns;
+  if (hit.triangle != RG_INVALID_ID) *normal = rg_surface(s, v, dir, hit).ns;
   return hit;
 }
 

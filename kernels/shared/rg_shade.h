@@ -35,7 +35,7 @@ RG_INLINE rg_float3 rg_load_normal(RG_GLOBAL const float* normals, rg_int index)
   return rg_make_float3(n[0], n[1], n[2]);
 }
 
-RG_INLINE RgSurface rg_surface(const RgSceneView* s, const RgShadeView* v, rg_float3 org, rg_float3 dir, RgHit hit) {
+RG_INLINE RgSurface rg_surface(const RgSceneView* s, const RgShadeView* v, rg_float3 dir, RgHit hit) {
   RgSurface surf;
   RG_GLOBAL const RgTriangle* tri = s->tris + hit.slot;
   RG_GLOBAL const RgInstance* inst = s->instances + hit.instance;
@@ -50,9 +50,13 @@ RG_INLINE RgSurface rg_surface(const RgSceneView* s, const RgShadeView* v, rg_fl
     ns = rg_load_normal(v->normals, face.n0) * w + rg_load_normal(v->normals, face.n1) * hit.u +
          rg_load_normal(v->normals, face.n2) * hit.v;
   }
+  /* The hit point from barycentrics, not org + t * dir: its error then scales
+   * with the vertices' magnitude, which the robust offset of secondary rays assumes. */
+  rg_float3 p = a * (1.0f - hit.u - hit.v) + b * hit.u + c * hit.v;
   if ((inst->flags & RG_INSTANCE_IDENTITY) == 0u) {
     ng = rg_xform_normal(inst->w2o, ng);
     ns = rg_xform_normal(inst->w2o, ns);
+    p = rg_xform_point(inst->o2w, p);
   }
   ng = rg_normalize3(ng);
   ns = rg_normalize3(ns);
@@ -64,7 +68,7 @@ RG_INLINE RgSurface rg_surface(const RgSceneView* s, const RgShadeView* v, rg_fl
   if (!(rg_dot(ns, ng) > 0.0f)) ns = ng; /* interpolated normal turned away: fall back to flat */
   surf.ng = ng;
   surf.ns = ns;
-  surf.p = org + dir * hit.t;
+  surf.p = p;
   surf.material = face.material;
   return surf;
 }
@@ -155,7 +159,7 @@ RG_INLINE rg_float3 rg_radiance(const RgSceneView* s, const RgShadeView* v, rg_f
       color += e.weight * v->world;
       continue;
     }
-    RgSurface surf = rg_surface(s, v, e.org, e.dir, hit);
+    RgSurface surf = rg_surface(s, v, e.dir, hit);
     RG_GLOBAL const RgMaterial* m = v->materials + surf.material;
     color += e.weight * rg_shade_local(s, v, m, &surf, e.dir);
     if (e.depth >= max_depth) continue;

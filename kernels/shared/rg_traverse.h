@@ -93,17 +93,17 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
     }
     rg_uint instance = (rg_uint)node->payload;
     RG_GLOBAL const RgInstance* inst = s->instances + instance;
-    RgRayPre local = world;
+    RgRayPre object_ray = world;
     if ((inst->flags & RG_INSTANCE_IDENTITY) == 0u)
-      local = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
+      object_ray = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
     RgMesh mesh = s->meshes[inst->mesh];
     if (s->mode == RG_BVH_PAPER) {
-      if (rg_test_triangles(s, &local, mesh.tri_offset, mesh.tri_count, instance, tmin, any_hit, &hit)) return hit;
+      if (rg_test_triangles(s, &object_ray, mesh.tri_offset, mesh.tri_count, instance, tmin, any_hit, &hit)) return hit;
     } else {
       rg_uint j = 0u;
       while (j < mesh.node_count) {
         RG_GLOBAL const RgBvhNode* bn = s->bottom + mesh.node_offset + j;
-        if (!rg_intersect_node(&local, bn, tmin, hit.t)) {
+        if (!rg_intersect_node(&object_ray, bn, tmin, hit.t)) {
           j = (rg_uint)bn->escape;
           continue;
         }
@@ -113,7 +113,7 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
         }
         rg_uint first = mesh.tri_offset + ((rg_uint)bn->payload >> RG_LEAF_COUNT_BITS);
         rg_uint count = (rg_uint)bn->payload & (rg_uint)RG_LEAF_MAX_TRIS;
-        if (rg_test_triangles(s, &local, first, count, instance, tmin, any_hit, &hit)) return hit;
+        if (rg_test_triangles(s, &object_ray, first, count, instance, tmin, any_hit, &hit)) return hit;
         j = (rg_uint)bn->escape;
       }
     }

@@ -70,10 +70,12 @@ typedef struct RgMesh {
   rg_uint tri_count;
 } RgMesh;
 
-/* An instance of a mesh. world_to_object is a row-major 3x4 affine matrix;
- * normals go to world space through the transpose of its 3x3 part. */
+/* An instance of a mesh. w2o and o2w are row-major 3x4 affine matrices:
+ * rays go to object space through w2o, hit points back through o2w, and
+ * normals to world space through the transpose of w2o's 3x3 part. */
 typedef struct RgInstance {
   float w2o[12];
+  float o2w[12];
   rg_uint mesh;
   rg_uint flags;
   rg_uint pad0, pad1;
@@ -151,7 +153,8 @@ static_assert(sizeof(RgTriangle) == 48 && offsetof(RgTriangle, id) == 12 && offs
               "RgTriangle layout");
 static_assert(sizeof(RgFace) == 16 && offsetof(RgFace, material) == 12, "RgFace layout");
 static_assert(sizeof(RgMesh) == 16, "RgMesh layout");
-static_assert(sizeof(RgInstance) == 64 && offsetof(RgInstance, mesh) == 48, "RgInstance layout");
+static_assert(sizeof(RgInstance) == 112 && offsetof(RgInstance, o2w) == 48 && offsetof(RgInstance, mesh) == 96,
+              "RgInstance layout");
 static_assert(sizeof(RgMaterial) == 64 && offsetof(RgMaterial, illum) == 48, "RgMaterial layout");
 static_assert(sizeof(RgLight) == 64 && offsetof(RgLight, cos_inner) == 44, "RgLight layout");
 static_assert(sizeof(RgCamera) == 64 && offsetof(RgCamera, width) == 12 && offsetof(RgCamera, ux) == 48,

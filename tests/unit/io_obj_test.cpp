@@ -164,14 +164,13 @@ TEST(ObjLoader, AppendsToAnExistingScene) {
 }
 
 TEST(ObjLoader, ConvexPolygonIsFanTriangulated) {
-  // A convex pentagon around the origin: tinyobjloader's ear clipping cuts
-  // the ears in fan order.
+  // Off the origin, where tinyobjloader's own ear clipping would not cut a fan.
   const std::string path = WriteTextFile(test::TempDir("obj_pentagon"), "pentagon.obj",
-                                         "v 1 0 0\n"
-                                         "v 0.309 0.951 0\n"
-                                         "v -0.809 0.588 0\n"
-                                         "v -0.809 -0.588 0\n"
-                                         "v 0.309 -0.951 0\n"
+                                         "v 11 5 0\n"
+                                         "v 10.309 5.951 0\n"
+                                         "v 9.191 5.588 0\n"
+                                         "v 9.191 4.412 0\n"
+                                         "v 10.309 4.049 0\n"
                                          "f 1 2 3 4 5\n");
   Scene scene;
   const ObjLoadReport report = LoadObj(path, scene);
@@ -179,9 +178,9 @@ TEST(ObjLoader, ConvexPolygonIsFanTriangulated) {
   EXPECT_EQ(MeshCorners(scene, 0), (std::vector<Corners>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}}));
 }
 
-TEST(ObjLoader, QuadsSplitAlongTheShorterDiagonalAsTinyobjDoes) {
-  // tinyobjloader 2.0rc10 does not fan quads: it cuts along the shorter
-  // diagonal, and triangle ids follow whatever it does.
+TEST(ObjLoader, QuadsAreFannedWhateverTheirShape) {
+  // Triangle ids must not depend on vertex positions: both quads are cut
+  // along their first diagonal, whichever diagonal is shorter.
   const std::string path = WriteTextFile(test::TempDir("obj_quads"), "quads.obj",
                                          "v 0 0 0\nv 1 0 0\nv 1 1 0\nv -2 1 0\n"
                                          "f 1 2 3 4\n"
@@ -189,7 +188,7 @@ TEST(ObjLoader, QuadsSplitAlongTheShorterDiagonalAsTinyobjDoes) {
                                          "f 5 6 7 8\n");
   Scene scene;
   LoadObj(path, scene);
-  EXPECT_EQ(MeshCorners(scene, 0), (std::vector<Corners>{{0, 1, 2}, {0, 2, 3}, {4, 5, 7}, {5, 6, 7}}));
+  EXPECT_EQ(MeshCorners(scene, 0), (std::vector<Corners>{{0, 1, 2}, {0, 2, 3}, {4, 5, 6}, {4, 6, 7}}));
 }
 
 TEST(ObjLoader, NormalsAndTexcoordsAreIndexed) {

@@ -19,7 +19,8 @@ struct ObjLoadReport {
 
 /// Loads an OBJ (and the MTL files it names) into `scene`, appending one mesh
 /// and one identity instance per shape, in file order. Polygons are
-/// fan-triangulated as tinyobjloader does, so triangle ids follow load order.
+/// fan-triangulated, (0, k, k + 1) for k = 1 .. n - 2, so triangle ids follow
+/// load order whatever the polygon's shape.
 /// Throws rg::Error "file:line: reason" for a missing file, malformed or
 /// truncated lines and out-of-range face indices. A missing MTL file is a warning.
 ObjLoadReport LoadObj(const std::string& path, Scene& scene);

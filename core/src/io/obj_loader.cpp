@@ -346,7 +346,6 @@ class MtlValidator {
 /// What the validating pass learnt about the OBJ.
 struct ObjSummary {
   uint64_t vertices = 0, texcoords = 0, normals = 0;
-  uint64_t expectedTriangles = 0;                    ///< sum of (n - 2) over faces
   std::vector<std::pair<uint64_t, Vec3>> nonFinite;  ///< 0-based vertex, exact value
   std::vector<MtlFile> mtlFiles;                     ///< in the order tinyobjloader loads them
   std::vector<MtlRecord> materials;                  ///< in tinyobjloader's material order
@@ -449,7 +448,6 @@ class ObjValidator {
            fmt::format("{} has {} {}, at least {} {} needed ('{}')", what, n, n == 1 ? "vertex" : "vertices", minCount,
                        minCount == 1 ? "is" : "are", Quote(raw)));
     for (size_t i = 1; i < tokens.size(); ++i) ElementVertex(tokens[i], what);
-    if (minCount == 3) m_out.expectedTriangles += n - 2;
   }
 
   /// One "v", "v/vt", "v//vn" or "v/vt/vn" reference.
@@ -621,7 +619,7 @@ ObjLoadReport LoadObj(const std::string& path, Scene& scene) {
     std::istringstream stream(std::move(text));
     ValidatedMtlReader mtlReader(summary.mtlFiles);
     try {
-      ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, &stream, &mtlReader, /*triangulate=*/true,
+      ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, &stream, &mtlReader, /*triangulate=*/false,
                             /*default_vcols_fallback=*/false);
     } catch (const std::exception& e) {
       throw Error(fmt::format("{}: tinyobjloader failed: {}", path, e.what()));
@@ -672,7 +670,9 @@ ObjLoadReport LoadObj(const std::string& path, Scene& scene) {
       const int materialId = face < m.material_ids.size() ? m.material_ids[face] : -1;
       const uint32_t material =
           materialId >= 0 && static_cast<size_t>(materialId) < materials.size() ? materialBase + materialId : 0;
-      // Triangulation is on, so n is 3; a fan keeps any other face usable.
+      // Our own fan (0, k, k + 1): tinyobjloader's triangulation cuts quads along
+      // the shorter diagonal and clips ears for larger polygons, which would make
+      // triangle ids depend on vertex positions.
       for (size_t k = 1; k + 1 < n; ++k) {
         Triangle t;
         const tinyobj::index_t corners[3] = {m.indices[offset], m.indices[offset + k], m.indices[offset + k + 1]};
@@ -692,11 +692,6 @@ ObjLoadReport LoadObj(const std::string& path, Scene& scene) {
 
   ObjLoadReport report;
   report.warnings = std::move(summary.warnings);
-  if (triangleCount < summary.expectedTriangles)
-    report.warnings.push_back(
-        fmt::format("{}: {} of {} triangles were lost in tinyobjloader's triangulation of "
-                    "degenerate polygons",
-                    path, summary.expectedTriangles - triangleCount, summary.expectedTriangles));
 
   scene.AddVertices(positions);
   scene.AddNormals(normals);

@@ -57,6 +57,7 @@ uint64_t SnapshotKey(const SceneSnapshot& s) {
   h = HashVector(s.normals, h);
   h = HashVector(s.materials, h);
   h = HashVector(s.lights, h);
+  h = HashVector(std::vector<float>{s.world.x, s.world.y, s.world.z}, h);
   return h;
 }
 
@@ -78,6 +79,7 @@ struct Renderer::Impl {
     cl::Memory top, bottom, tris, meshes, instances, faces, normals, materials, lights;
     uint32_t topCount = 0, lightCount = 0, instanceCount = 0, hasNormals = 0;
     uint32_t mode = RG_BVH_SAH;
+    Vec3 world;
     uint64_t key = 0;
     uint64_t bytes = 0;
     bool valid = false;
@@ -145,6 +147,7 @@ struct Renderer::Impl {
     b.instanceCount = static_cast<uint32_t>(s.instances.size());
     b.hasNormals = s.normals.empty() ? 0u : 1u;
     b.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : RG_BVH_SAH;
+    b.world = s.world;
     b.key = key;
     b.bytes = bytes;
     b.valid = true;
@@ -167,6 +170,9 @@ struct Renderer::Impl {
     p.top_node_count = scene.topCount;
     p.instance_count = scene.instanceCount;
     p.seed = 0x5EEDu;
+    p.world_r = scene.world.x;
+    p.world_g = scene.world.y;
+    p.world_b = scene.world.z;
     return p;
   }
 
