@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
+#include <rendergirl/defaults.h>
 #include <rendergirl/error.h>
 #include <rendergirl/facades.h>
 
@@ -92,6 +93,8 @@ Frame RenderGirlShared::Render(const RenderSettings& settings, const ProgressFn&
   Camera camera = scene.HasCamera()
                       ? scene.GetCamera()
                       : FrameBounds(snapshot.bounds, 45.0f, static_cast<float>(settings.width) / settings.height);
+  // As the console does: a scene without lights gets the default light.
+  if (snapshot.lights.empty()) snapshot.lights.push_back(ToDeviceLight(DefaultLight(camera, snapshot.bounds)));
   m_progress.store(0.0f);
   Frame frame = renderer.Render(snapshot, camera, settings, [&](float f) {
     m_progress.store(f);

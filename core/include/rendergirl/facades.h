@@ -51,7 +51,8 @@ class RenderGirlShared {
   bool IsInitialized() const;
   /// The renderer; throws rg::Error when not initialized.
   Renderer& GetRenderer();
-  /// Renders SceneManager's scene (its camera, or one framing the scene).
+  /// Renders SceneManager's scene with its camera (or one framing the scene)
+  /// and its lights (or rg::DefaultLight when it has none).
   Frame Render(const RenderSettings& settings, const ProgressFn& progress = {});
   /// Asks the render in progress to stop.
   void Cancel();

@@ -48,6 +48,8 @@ class Renderer {
   const DeviceInfo& Device() const;
   /// Releases every OpenCL object. Idempotent.
   void Shutdown();
+  /// True when the last Open() loaded its program from the on-disk cache.
+  bool KernelsFromCache() const;
 
   /// Renders the snapshot. Checks settings before allocating anything. On
   /// Cancel() returns the samples finished so far with Frame::complete false.
@@ -68,6 +70,7 @@ class Renderer {
   std::vector<uint32_t> ProbeLayout();
 
  private:
+  void OpenDevice(uint32_t index, const DeviceInfo& info);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
 };

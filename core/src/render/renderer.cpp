@@ -73,6 +73,7 @@ struct Renderer::Impl {
   cl::Program program;
   cl::Kernel render, aov, traceCamera, traceRays, probe;
   std::atomic<bool> cancel{false};
+  bool fromCache = false;
   RenderStats stats;
 
   struct SceneBuffers {
@@ -272,8 +273,17 @@ void Renderer::Open(const std::string& spec) {
   auto devices = ListDevices();
   uint32_t index = SelectDevice(devices, spec);
   Shutdown();
+  try {
+    OpenDevice(index, devices[index]);
+  } catch (...) {
+    Shutdown();  // never leave a half-open device behind
+    throw;
+  }
+}
+
+void Renderer::OpenDevice(uint32_t index, const DeviceInfo& info) {
   Impl& d = *m_impl;
-  d.info = devices[index];
+  d.info = info;
   d.ref = cl::EnumerateDevices().at(index);
   cl_int err = CL_SUCCESS;
   cl_context_properties props[] = {CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(d.ref.platform), 0};
@@ -285,6 +295,7 @@ void Renderer::Open(const std::string& spec) {
   auto built = cl::BuildProgram(d.context.Get(), d.ref.device, d.ref.platform, source,
                                 "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt");
   d.program = std::move(built.program);
+  d.fromCache = built.fromCache;
   d.render = d.MakeKernel("rg_render_pass");
   d.aov = d.MakeKernel("rg_aov");
   d.traceCamera = d.MakeKernel("rg_trace_camera");
@@ -293,6 +304,8 @@ void Renderer::Open(const std::string& spec) {
   LogInfo("device [{}] {} ({}), kernels {} in {:.0f} ms", d.info.index, d.info.name, d.info.platform,
           built.fromCache ? "from cache" : "compiled", built.buildMs);
 }
+
+bool Renderer::KernelsFromCache() const { return m_impl->fromCache; }
 
 void Renderer::Cancel() { m_impl->cancel.store(true); }
 
