@@ -1,0 +1,790 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+// Every builder makes a canonical index tree first (children allocated after
+// their parent) and then flattens it pre-order into escape-index arrays, as
+// pbrt-v4 does; only the split policy differs between the modes.
+#include "bvh/bvh_builder.h"
+
+#include <rendergirl/error.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <limits>
+
+#if defined(__SSE2__) || defined(_M_X64)
+#include <emmintrin.h>
+#endif
+
+namespace rg::bvh {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Leaf payloads keep the first triangle in 28 bits; staying below 2^27 also
+// keeps the payload positive, so it can never read as RG_INNER_NODE.
+constexpr uint64_t kMaxMeshTriangles = (1ull << 27) - 1;
+
+// Four floats, coordinates in lanes 0..2. Binning spends its time on box
+// min/max, which compilers leave scalar (and branchy) when written per component.
+#if defined(__SSE2__) || defined(_M_X64)
+struct F4 {
+  __m128 v;
+};
+inline F4 Load(const float* p) {
+  return {_mm_loadu_ps(p)};
+}
+inline F4 LoadAligned(const float* p) {
+  return {_mm_load_ps(p)};
+}
+inline F4 Set(float x) {
+  return {_mm_set1_ps(x)};
+}
+inline F4 Set(float x, float y, float z) {
+  return {_mm_setr_ps(x, y, z, 0.0f)};
+}
+inline F4 Min(F4 a, F4 b) {
+  return {_mm_min_ps(a.v, b.v)};
+}
+inline F4 Max(F4 a, F4 b) {
+  return {_mm_max_ps(a.v, b.v)};
+}
+inline F4 operator+(F4 a, F4 b) {
+  return {_mm_add_ps(a.v, b.v)};
+}
+inline F4 operator-(F4 a, F4 b) {
+  return {_mm_sub_ps(a.v, b.v)};
+}
+inline F4 operator*(F4 a, F4 b) {
+  return {_mm_mul_ps(a.v, b.v)};
+}
+inline void Store(float* out, F4 a) {
+  _mm_storeu_ps(out, a.v);
+}
+// ex * ey + ey * ez + ez * ex of lanes 0..2.
+inline float HalfAreaOf(F4 e) {
+  const __m128 p = _mm_mul_ps(e.v, _mm_shuffle_ps(e.v, e.v, _MM_SHUFFLE(3, 0, 2, 1)));
+  const __m128 yz = _mm_shuffle_ps(p, p, _MM_SHUFFLE(3, 3, 3, 1));
+  return _mm_cvtss_f32(_mm_add_ss(_mm_add_ss(p, yz), _mm_movehl_ps(p, p)));
+}
+// Truncates lanes 0..2, each in [0, 255], into bytes 0..2 of one integer
+// (byte 3 from lane 3), without a round trip through memory.
+inline uint32_t ToBytes(F4 a) {
+  const __m128i i = _mm_cvttps_epi32(a.v);
+  const __m128i w = _mm_packs_epi32(i, i);
+  return static_cast<uint32_t>(_mm_cvtsi128_si32(_mm_packus_epi16(w, w)));
+}
+#else
+struct F4 {
+  float v[4];
+};
+inline F4 Load(const float* p) {
+  return {{p[0], p[1], p[2], p[3]}};
+}
+inline F4 LoadAligned(const float* p) {
+  return Load(p);
+}
+inline F4 Set(float x) {
+  return {{x, x, x, x}};
+}
+inline F4 Set(float x, float y, float z) {
+  return {{x, y, z, 0.0f}};
+}
+template <typename Op>
+inline F4 Lanes(F4 a, F4 b, Op op) {
+  return {{op(a.v[0], b.v[0]), op(a.v[1], b.v[1]), op(a.v[2], b.v[2]), op(a.v[3], b.v[3])}};
+}
+inline F4 Min(F4 a, F4 b) {
+  return Lanes(a, b, [](float x, float y) { return y < x ? y : x; });
+}
+inline F4 Max(F4 a, F4 b) {
+  return Lanes(a, b, [](float x, float y) { return x < y ? y : x; });
+}
+inline F4 operator+(F4 a, F4 b) {
+  return Lanes(a, b, [](float x, float y) { return x + y; });
+}
+inline F4 operator-(F4 a, F4 b) {
+  return Lanes(a, b, [](float x, float y) { return x - y; });
+}
+inline F4 operator*(F4 a, F4 b) {
+  return Lanes(a, b, [](float x, float y) { return x * y; });
+}
+inline void Store(float* out, F4 a) {
+  std::copy(a.v, a.v + 4, out);
+}
+inline float HalfAreaOf(F4 e) {
+  return e.v[0] * e.v[1] + e.v[1] * e.v[2] + e.v[2] * e.v[0];
+}
+inline uint32_t ToBytes(F4 a) {
+  uint32_t r = 0;
+  for (int k = 0; k < 4; ++k) r |= static_cast<uint32_t>(static_cast<int>(a.v[k])) << (8 * k);
+  return r;
+}
+#endif
+
+struct Aabb {
+  F4 lo = Set(kInf);
+  F4 hi = Set(-kInf);
+
+  void Extend(F4 pLo, F4 pHi) {
+    lo = Min(lo, pLo);
+    hi = Max(hi, pHi);
+  }
+  void Extend(F4 p) { Extend(p, p); }
+  void Extend(const Aabb& b) { Extend(b.lo, b.hi); }
+};
+
+// What a builder sorts: the box of a triangle or instance and the index of the
+// primitive in the caller's span, as two aligned 4-float loads. Lane 3 of
+// each holds the low 24 and the high 8 bits of the index as whole floats:
+// integer bits there would read as denormals, and arithmetic on those (it
+// happens on every lane) is many times slower.
+struct alignas(16) PrimRef {
+  float lo[4];
+  float hi[4];
+
+  F4 Lo() const { return LoadAligned(lo); }
+  F4 Hi() const { return LoadAligned(hi); }
+  // Twice the centroid: the builders only compare and bin centroids, and
+  // lo + hi is one operation (it overflows only past 1.7e38, where binning
+  // degrades to median splits). It is the same expression everywhere, so the
+  // minimum over a range is exactly the minimum of its members.
+  F4 Centroid2() const { return Lo() + Hi(); }
+  uint32_t Index() const { return static_cast<uint32_t>(lo[3]) | static_cast<uint32_t>(hi[3]) << 24; }
+};
+static_assert(sizeof(PrimRef) == 32);
+
+PrimRef MakePrim(const float* lo, const float* hi, uint32_t index) {
+  return PrimRef{{lo[0], lo[1], lo[2], static_cast<float>(index & 0xFFFFFFu)},
+                 {hi[0], hi[1], hi[2], static_cast<float>(index >> 24)}};
+}
+
+float CentroidOn(const PrimRef& p, int axis) {
+  return p.lo[axis] + p.hi[axis];
+}
+
+// A node of the canonical tree; count == 0 marks an inner node.
+struct BuildNode {
+  float lo[3], hi[3];
+  uint32_t left = 0, right = 0;
+  uint32_t first = 0, count = 0;
+};
+
+enum class Policy { Sah, Median, Paper };
+
+struct TreeOptions {
+  Policy policy = Policy::Sah;
+  uint32_t maxLeaf = 1;         // SAH stops here when splitting is not cheaper; median always splits above
+  uint32_t coincidentLeaf = 1;  // largest leaf allowed when every centroid is the same point
+};
+
+struct Tree {
+  std::vector<BuildNode> nodes;
+  uint64_t leaves = 0;
+  uint32_t maxDepth = 0;
+};
+
+// Maps (doubled) centroids to bins on all three axes at once. The partition
+// reuses the bins computed here, so bin counts and the split always agree.
+struct Binner {
+  F4 base, scale;
+  bool usable[3];
+
+  explicit Binner(const Aabb& centroids) {
+    float lo[4], hi[4], k[4] = {0, 0, 0, 0};
+    Store(lo, centroids.lo);
+    Store(hi, centroids.hi);
+    for (int a = 0; a < 3; ++a) {
+      const float extent = hi[a] - lo[a];
+      const float s = extent > 0.0f ? static_cast<float>(kSahBins) / extent : 0.0f;
+      usable[a] = extent > 0.0f && std::isfinite(s);
+      k[a] = usable[a] ? s : 0.0f;
+    }
+    base = Set(lo[0], lo[1], lo[2]);
+    scale = Load(k);
+  }
+  bool Any() const { return usable[0] || usable[1] || usable[2]; }
+  // Bin on axis a in byte a. No clamp at 0: base is the minimum of the very
+  // same sums, so the difference is never negative.
+  uint32_t Bins(const PrimRef& p) const {
+    return ToBytes(Min((p.Centroid2() - base) * scale, Set(static_cast<float>(kSahBins - 1))));
+  }
+};
+
+struct SahSplit {
+  int axis = 0;
+  int bin = 0;  // plane between bins bin - 1 and bin
+  double cost = 0.0;
+  uint32_t leftCount = 0;
+  Aabb leftBox, rightBox;  // exact: unions of the bins on each side
+};
+
+// Per-build buffers, so that no node allocates.
+struct Scratch {
+  std::vector<uint32_t> bins;  // bin on axes 0, 1, 2 in bytes 0, 1, 2, by position in prims
+  std::vector<PrimRef> prims;  // partition target
+};
+
+struct BinSet {
+  std::array<std::array<Aabb, kSahBins>, 3> box;
+  std::array<std::array<uint32_t, kSahBins>, 3> count{};
+};
+
+// Nodes at least this large spread their histogram over several bin sets.
+constexpr uint32_t kWideNode = 64;
+// Nodes up to this size skip the histogram (see FindSahSplitSmall).
+constexpr uint32_t kSmallNode = 8;
+
+// Bins prims[begin, end) on all three axes and leaves each primitive's bins in
+// scratch.bins. Consecutive primitives are usually neighbours and fall in the
+// same bin, so each update would wait for the previous one's store; rotating
+// through kSets copies of the bins lets kSets updates overlap.
+template <size_t kSets>
+void Histogram(std::span<const PrimRef> prims, uint32_t begin, uint32_t end, const Binner& binner, Scratch& scratch,
+               BinSet& merged) {
+  std::array<BinSet, kSets - 1> extra;
+  BinSet* sets[kSets];
+  sets[0] = &merged;
+  for (size_t k = 1; k < kSets; ++k) sets[k] = &extra[k - 1];
+  uint32_t* ids = scratch.bins.data();
+  size_t k = 0;
+  for (uint32_t i = begin; i < end; ++i) {
+    BinSet& bins = *sets[k];
+    k = k + 1 == kSets ? 0 : k + 1;
+    const F4 lo = prims[i].Lo(), hi = prims[i].Hi();
+    const uint32_t id = binner.Bins(prims[i]);
+    ids[i] = id;
+    const uint32_t x = id & 0xFFu, y = (id >> 8) & 0xFFu, z = (id >> 16) & 0xFFu;
+    // Written out per axis: a loop over axes made GCC spill the bin indices
+    // to the stack and reload them.
+    bins.box[0][x].Extend(lo, hi);
+    ++bins.count[0][x];
+    bins.box[1][y].Extend(lo, hi);
+    ++bins.count[1][y];
+    bins.box[2][z].Extend(lo, hi);
+    ++bins.count[2][z];
+  }
+  for (const BinSet& other : extra)
+    for (int a = 0; a < 3; ++a)
+      for (int s = 0; s < kSahBins; ++s) {
+        merged.box[a][s].Extend(other.box[a][s]);
+        merged.count[a][s] += other.count[a][s];
+      }
+}
+
+// Areas in units of the node's largest extent: the products stay within
+// [0, 3], so float does not overflow whatever the scene's units.
+struct AreaScale {
+  F4 scale;
+  float nodeArea;
+
+  explicit AreaScale(const Aabb& box) {
+    float lo[4], hi[4];
+    Store(lo, box.lo);
+    Store(hi, box.hi);
+    const float maxExtent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+    float norm = maxExtent > 0.0f ? 1.0f / maxExtent : 1.0f;
+    if (!std::isfinite(norm)) norm = 1.0f;
+    scale = Set(norm);
+    nodeArea = (*this)(box);
+  }
+  float operator()(const Aabb& b) const { return HalfAreaOf((b.hi - b.lo) * scale); }
+  double Cost(float raw) const {
+    return kTraversalCost + kIntersectionCost * double(raw) / (nodeArea > 0.0f ? double(nodeArea) : 1.0);
+  }
+};
+
+// Best binned-SAH plane of prims[begin, end); false when no plane has
+// primitives on both sides. Leaves each primitive's bins in scratch.bins.
+bool FindSahSplit(std::span<const PrimRef> prims, uint32_t begin, uint32_t end, const Aabb& box, const Binner& binner,
+                  Scratch& scratch, SahSplit& best) {
+  BinSet bins;
+  if (end - begin >= kWideNode)
+    Histogram<4>(prims, begin, end, binner, scratch, bins);
+  else
+    Histogram<1>(prims, begin, end, binner, scratch, bins);
+
+  const AreaScale area(box);
+  float bestRaw = kInf;
+  for (int a = 0; a < 3; ++a) {
+    if (!binner.usable[a]) continue;
+    // Only planes between non-empty bins differ; sweeping just those saves
+    // work on the many smaller nodes.
+    int order[kSahBins];
+    int m = 0;
+    for (int s = 0; s < kSahBins; ++s) {
+      order[m] = s;
+      m += bins.count[a][s] != 0 ? 1 : 0;
+    }
+    float rightCost[kSahBins];
+    F4 rightLo[kSahBins], rightHi[kSahBins];
+    Aabb acc;
+    uint32_t n = 0;
+    for (int k = m - 1; k > 0; --k) {
+      acc.Extend(bins.box[a][order[k]]);
+      n += bins.count[a][order[k]];
+      rightCost[k] = area(acc) * static_cast<float>(n);
+      rightLo[k] = acc.lo;
+      rightHi[k] = acc.hi;
+    }
+    acc = Aabb();
+    n = 0;
+    for (int k = 1; k < m; ++k) {
+      acc.Extend(bins.box[a][order[k - 1]]);
+      n += bins.count[a][order[k - 1]];
+      const float cost = area(acc) * static_cast<float>(n) + rightCost[k];
+      if (cost < bestRaw) {
+        bestRaw = cost;
+        best.axis = a;
+        best.bin = order[k];
+        best.leftCount = n;
+        best.leftBox = acc;
+        best.rightBox.lo = rightLo[k];
+        best.rightBox.hi = rightHi[k];
+      }
+    }
+  }
+  if (!(bestRaw < kInf)) return false;
+  best.cost = area.Cost(bestRaw);
+  return true;
+}
+
+// FindSahSplit for nodes of at most kSmallNode primitives, which are most
+// nodes: the same bins, planes, sums and tie-breaks (so the same split), but
+// over the primitives sorted by bin instead of a 48-bin histogram whose
+// setup and sweeps would cost more than the primitives themselves.
+bool FindSahSplitSmall(std::span<const PrimRef> prims, uint32_t begin, uint32_t end, const Aabb& box,
+                       const Binner& binner, Scratch& scratch, SahSplit& best) {
+  const uint32_t n = end - begin;
+  int bins[3][kSmallNode];
+  F4 lo[kSmallNode], hi[kSmallNode];
+  for (uint32_t k = 0; k < n; ++k) {
+    const PrimRef& p = prims[begin + k];
+    lo[k] = p.Lo();
+    hi[k] = p.Hi();
+    const uint32_t id = binner.Bins(p);
+    scratch.bins[begin + k] = id;
+    for (int a = 0; a < 3; ++a) bins[a][k] = static_cast<int>((id >> (8 * a)) & 0xFFu);
+  }
+
+  const AreaScale area(box);
+  float bestRaw = kInf;
+  if (n == 2) {
+    // Half of these calls: every plane gives the same two one-primitive sides,
+    // so the first axis that separates them wins, as in the sweep.
+    for (int a = 0; a < 3; ++a) {
+      if (!binner.usable[a] || bins[a][0] == bins[a][1]) continue;
+      const uint32_t left = bins[a][0] < bins[a][1] ? 0 : 1;
+      best.axis = a;
+      best.bin = bins[a][1 - left];
+      best.leftCount = 1;
+      best.leftBox.lo = lo[left];
+      best.leftBox.hi = hi[left];
+      best.rightBox.lo = lo[1 - left];
+      best.rightBox.hi = hi[1 - left];
+      best.cost = area.Cost(area(best.leftBox) * 1.0f + area(best.rightBox) * 1.0f);
+      return true;
+    }
+    return false;
+  }
+  for (int a = 0; a < 3; ++a) {
+    if (!binner.usable[a]) continue;
+    const int* bin = bins[a];
+    // Stable order by bin through ranks: branch-free, where an insertion
+    // sort's branches fail on every other comparison.
+    uint32_t key[kSmallNode], order[kSmallNode];
+    for (uint32_t k = 0; k < n; ++k) key[k] = static_cast<uint32_t>(bin[k]) * kSmallNode + k;
+    for (uint32_t k = 0; k < n; ++k) {
+      uint32_t rank = 0;
+      for (uint32_t j = 0; j < n; ++j) rank += key[j] < key[k] ? 1u : 0u;
+      order[rank] = k;
+    }
+    // Plane k lies between order[k - 1] and order[k], where their bins differ.
+    float rightCost[kSmallNode];
+    F4 rightLo[kSmallNode], rightHi[kSmallNode];
+    Aabb acc;
+    for (uint32_t k = n - 1; k > 0; --k) {
+      acc.Extend(lo[order[k]], hi[order[k]]);
+      rightCost[k] = area(acc) * static_cast<float>(n - k);
+      rightLo[k] = acc.lo;
+      rightHi[k] = acc.hi;
+    }
+    acc = Aabb();
+    for (uint32_t k = 1; k < n; ++k) {
+      acc.Extend(lo[order[k - 1]], hi[order[k - 1]]);
+      if (bin[order[k - 1]] == bin[order[k]]) continue;
+      const float cost = area(acc) * static_cast<float>(k) + rightCost[k];
+      if (cost < bestRaw) {
+        bestRaw = cost;
+        best.axis = a;
+        best.bin = bin[order[k]];
+        best.leftCount = k;
+        best.leftBox = acc;
+        best.rightBox.lo = rightLo[k];
+        best.rightBox.hi = rightHi[k];
+      }
+    }
+  }
+  if (!(bestRaw < kInf)) return false;
+  best.cost = area.Cost(bestRaw);
+  return true;
+}
+
+// dst[k] = src[k] for k in [from, to), gathering the centroid bounds. Two
+// accumulators: one min/max chain would wait on its own latency every step.
+void CopyBack(const PrimRef* src, uint32_t from, uint32_t to, PrimRef* dst, Aabb& centroids) {
+  Aabb a = centroids, b;
+  uint32_t k = from;
+  for (; k + 2 <= to; k += 2) {
+    dst[k] = src[k];
+    dst[k + 1] = src[k + 1];
+    a.Extend(src[k].Centroid2());
+    b.Extend(src[k + 1].Centroid2());
+  }
+  if (k < to) {
+    dst[k] = src[k];
+    a.Extend(src[k].Centroid2());
+  }
+  a.Extend(b);
+  centroids = a;
+}
+
+// Stable partition by the bins FindSahSplit left in scratch, through the
+// scratch copy: no data-dependent branches. Returns the children's centroid bounds.
+void PartitionSah(std::span<PrimRef> prims, uint32_t begin, uint32_t end, const SahSplit& split, Scratch& scratch,
+                  Aabb& leftCentroids, Aabb& rightCentroids) {
+  const uint32_t* ids = scratch.bins.data();
+  PrimRef* out = scratch.prims.data();
+  const uint32_t shift = 8 * static_cast<uint32_t>(split.axis);
+  const uint32_t bin = static_cast<uint32_t>(split.bin);
+  uint32_t l = 0, r = split.leftCount;
+  for (uint32_t i = begin; i < end; ++i) {
+    // Arithmetic select: compilers turn a ?: here into a branch that fails half the time.
+    const uint32_t goesLeft = ((ids[i] >> shift) & 0xFFu) < bin ? 1u : 0u;
+    const uint32_t mask = 0u - goesLeft;
+    out[(l & mask) | (r & ~mask)] = prims[i];
+    l += goesLeft;
+    r += 1u - goesLeft;
+  }
+  CopyBack(out, 0, split.leftCount, prims.data() + begin, leftCentroids);
+  CopyBack(out, split.leftCount, end - begin, prims.data() + begin, rightCentroids);
+}
+
+// Bounds of prims[begin, end) and of their centroids.
+void RangeBounds(std::span<const PrimRef> prims, uint32_t begin, uint32_t end, Aabb& box, Aabb& centroids) {
+  box = Aabb();
+  centroids = Aabb();
+  for (uint32_t i = begin; i < end; ++i) {
+    box.Extend(prims[i].Lo(), prims[i].Hi());
+    centroids.Extend(prims[i].Centroid2());
+  }
+}
+
+// Ties break on the primitive index so that builds are deterministic.
+uint32_t MedianSplit(std::span<PrimRef> prims, uint32_t begin, uint32_t end, int axis) {
+  const uint32_t mid = begin + (end - begin) / 2;
+  std::nth_element(prims.begin() + begin, prims.begin() + mid, prims.begin() + end,
+                   [axis](const PrimRef& a, const PrimRef& b) {
+                     const float ca = CentroidOn(a, axis), cb = CentroidOn(b, axis);
+                     return ca < cb || (ca == cb && a.Index() < b.Index());
+                   });
+  return mid;
+}
+
+struct Task {
+  uint32_t node, begin, end, depth;
+  Aabb box, centroids;
+};
+
+Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
+  Tree tree;
+  if (prims.empty()) return tree;
+  tree.nodes.reserve(2 * prims.size() - 1);
+  tree.nodes.emplace_back();
+  Scratch scratch;
+  if (options.policy == Policy::Sah) {
+    scratch.bins.resize(prims.size());
+    scratch.prims.resize(prims.size());
+  }
+
+  std::vector<Task> stack;
+  Task root{0, 0, static_cast<uint32_t>(prims.size()), 0, {}, {}};
+  RangeBounds(prims, root.begin, root.end, root.box, root.centroids);
+  stack.push_back(root);
+  while (!stack.empty()) {
+    const Task task = stack.back();
+    stack.pop_back();
+    const uint32_t count = task.end - task.begin;
+    {
+      BuildNode& node = tree.nodes[task.node];
+      float lo[4], hi[4];
+      Store(lo, task.box.lo);
+      Store(hi, task.box.hi);
+      std::copy(lo, lo + 3, node.lo);
+      std::copy(hi, hi + 3, node.hi);
+    }
+
+    float cLo[4], cHi[4];
+    Store(cLo, task.centroids.lo);
+    Store(cHi, task.centroids.hi);
+    int widest = 0;
+    for (int a = 1; a < 3; ++a)
+      if (cHi[a] - cLo[a] > cHi[widest] - cLo[widest]) widest = a;
+    const bool coincident = !(cHi[widest] - cLo[widest] > 0.0f);
+
+    Task left{0, task.begin, task.begin, task.depth + 1, {}, {}};
+    Task right{0, task.end, task.end, task.depth + 1, {}, {}};
+    uint32_t mid = task.begin;  // set by splits that leave children's bounds to RangeBounds
+    bool bounded = false;       // true when the split already gave the children's bounds
+    bool leaf = count <= 1;
+    if (!leaf) {
+      switch (options.policy) {
+        case Policy::Paper:
+          mid = MedianSplit(prims, task.begin, task.end, task.depth % 2 == 0 ? 0 : 1);
+          break;
+        case Policy::Median:
+          if (count <= options.maxLeaf)
+            leaf = true;
+          else
+            mid = MedianSplit(prims, task.begin, task.end, widest);
+          break;
+        case Policy::Sah: {
+          const Binner binner(task.centroids);
+          SahSplit split;
+          if (coincident || !binner.Any()) {
+            // Identical centroids gain nothing from splitting; only leaf size forces it.
+            if (count <= (coincident ? options.coincidentLeaf : options.maxLeaf))
+              leaf = true;
+            else
+              mid = coincident ? task.begin + count / 2 : MedianSplit(prims, task.begin, task.end, widest);
+          } else if (!(count <= kSmallNode ? FindSahSplitSmall : FindSahSplit)(prims, task.begin, task.end, task.box,
+                                                                               binner, scratch, split)) {
+            if (count <= options.maxLeaf)
+              leaf = true;
+            else
+              mid = MedianSplit(prims, task.begin, task.end, widest);
+          } else if (split.cost >= kIntersectionCost * count && count <= options.maxLeaf) {
+            leaf = true;
+          } else {
+            PartitionSah(prims, task.begin, task.end, split, scratch, left.centroids, right.centroids);
+            left.box = split.leftBox;
+            right.box = split.rightBox;
+            mid = task.begin + split.leftCount;
+            bounded = true;
+          }
+          break;
+        }
+      }
+    }
+
+    if (leaf) {
+      BuildNode& node = tree.nodes[task.node];
+      node.first = task.begin;
+      node.count = count;
+      ++tree.leaves;
+      tree.maxDepth = std::max(tree.maxDepth, task.depth);
+      continue;
+    }
+    left.end = right.begin = mid;
+    if (!bounded) {
+      RangeBounds(prims, left.begin, left.end, left.box, left.centroids);
+      RangeBounds(prims, right.begin, right.end, right.box, right.centroids);
+    }
+    left.node = static_cast<uint32_t>(tree.nodes.size());
+    right.node = left.node + 1;
+    tree.nodes.emplace_back();
+    tree.nodes.emplace_back();
+    tree.nodes[task.node].left = left.node;
+    tree.nodes[task.node].right = right.node;
+    // Left on top of the stack: its primitives are the ones just touched.
+    stack.push_back(right);
+    stack.push_back(left);
+  }
+  return tree;
+}
+
+// Pre-order flattening: a node, then its left subtree, then its right subtree;
+// escape is the index right after the node's subtree.
+template <typename LeafPayload>
+std::vector<RgBvhNode> Flatten(const Tree& tree, LeafPayload leafPayload) {
+  const size_t n = tree.nodes.size();
+  std::vector<RgBvhNode> out(n);
+  if (n == 0) return out;
+  // Children come after their parent, so one backward pass sizes every subtree.
+  std::vector<uint32_t> size(n, 1);
+  for (size_t i = n; i-- > 0;) {
+    const BuildNode& node = tree.nodes[i];
+    if (node.count == 0) size[i] = 1 + size[node.left] + size[node.right];
+  }
+  std::vector<uint32_t> stack{0};
+  uint32_t next = 0;
+  while (!stack.empty()) {
+    const uint32_t i = stack.back();
+    stack.pop_back();
+    const BuildNode& node = tree.nodes[i];
+    const uint32_t at = next++;
+    RgBvhNode& o = out[at];
+    o.lo_x = node.lo[0];
+    o.lo_y = node.lo[1];
+    o.lo_z = node.lo[2];
+    o.hi_x = node.hi[0];
+    o.hi_y = node.hi[1];
+    o.hi_z = node.hi[2];
+    o.escape = static_cast<rg_int>(at + size[i]);
+    if (node.count == 0) {
+      o.payload = RG_INNER_NODE;
+      stack.push_back(node.right);
+      stack.push_back(node.left);
+    } else {
+      o.payload = leafPayload(node);
+    }
+  }
+  return out;
+}
+
+struct Filtered {
+  std::vector<PrimRef> prims;
+  uint64_t degenerate = 0;
+  uint64_t nonFinite = 0;
+};
+
+Filtered FilterTriangles(std::span<const Vec3> vertices, std::span<const Triangle> triangles) {
+  Filtered f;
+  f.prims.reserve(triangles.size());
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const Triangle& t = triangles[i];
+    for (uint32_t v : t.v)
+      if (v >= vertices.size())
+        throw Error(fmt::format("triangle {} of the mesh uses vertex {}, but there are only {} vertices", i, v,
+                                vertices.size()));
+    const Vec3 a = vertices[t.v[0]], b = vertices[t.v[1]], c = vertices[t.v[2]];
+    if (!IsFinite(a) || !IsFinite(b) || !IsFinite(c)) {
+      ++f.nonFinite;
+      continue;
+    }
+    // Double keeps tiny but valid slivers: a float cross product underflows to zero for them.
+    const double e1[3] = {double(b.x) - a.x, double(b.y) - a.y, double(b.z) - a.z};
+    const double e2[3] = {double(c.x) - a.x, double(c.y) - a.y, double(c.z) - a.z};
+    const double nx = e1[1] * e2[2] - e1[2] * e2[1];
+    const double ny = e1[2] * e2[0] - e1[0] * e2[2];
+    const double nz = e1[0] * e2[1] - e1[1] * e2[0];
+    if (a == b || b == c || a == c || (nx == 0.0 && ny == 0.0 && nz == 0.0)) {
+      ++f.degenerate;
+      continue;
+    }
+    const float lo[3] = {std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}), std::min({a.z, b.z, c.z})};
+    const float hi[3] = {std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}), std::max({a.z, b.z, c.z})};
+    f.prims.push_back(MakePrim(lo, hi, static_cast<uint32_t>(i)));
+  }
+  if (f.prims.size() > kMaxMeshTriangles)
+    throw Error(
+        fmt::format("a mesh has {} triangles; a bottom level holds at most {}", f.prims.size(), kMaxMeshTriangles));
+  return f;
+}
+
+// Triangles in the order of `prims`, and their bounds.
+void EmitTriangles(std::span<const Vec3> vertices, std::span<const Triangle> triangles, uint32_t firstTriangleId,
+                   std::span<const PrimRef> prims, BottomLevel& level) {
+  level.triangles.resize(prims.size());
+  Aabb bounds;
+  for (size_t i = 0; i < prims.size(); ++i) {
+    const PrimRef& p = prims[i];
+    const Triangle& t = triangles[p.Index()];
+    const Vec3 a = vertices[t.v[0]], b = vertices[t.v[1]], c = vertices[t.v[2]];
+    level.triangles[i] = RgTriangle{a.x, a.y, a.z, firstTriangleId + p.Index(), b.x, b.y, b.z, 0u, c.x, c.y, c.z, 0u};
+    bounds.Extend(p.Lo(), p.Hi());
+  }
+  if (!prims.empty()) {
+    float lo[4], hi[4];
+    Store(lo, bounds.lo);
+    Store(hi, bounds.hi);
+    level.bounds.lo = {lo[0], lo[1], lo[2]};
+    level.bounds.hi = {hi[0], hi[1], hi[2]};
+  }
+}
+
+TopLevel BuildTopLevel(std::span<const Bounds> instanceBounds, Policy policy) {
+  std::vector<PrimRef> prims;
+  prims.reserve(instanceBounds.size());
+  for (size_t i = 0; i < instanceBounds.size(); ++i) {
+    const Bounds& b = instanceBounds[i];
+    if (!b.Valid() || !IsFinite(b.lo) || !IsFinite(b.hi)) continue;
+    const float lo[3] = {b.lo.x, b.lo.y, b.lo.z};
+    const float hi[3] = {b.hi.x, b.hi.y, b.hi.z};
+    prims.push_back(MakePrim(lo, hi, static_cast<uint32_t>(i)));
+  }
+  TreeOptions options;
+  options.policy = policy;
+  const Tree tree = BuildTree(prims, options);
+  TopLevel top;
+  top.nodes = Flatten(tree, [&](const BuildNode& n) { return static_cast<int32_t>(prims[n.first].Index()); });
+  top.leaves = tree.leaves;
+  top.maxDepth = tree.maxDepth;
+  top.sahCost = SahCost(top.nodes, true);
+  return top;
+}
+
+double HalfArea(const RgBvhNode& n) {
+  if (!(n.lo_x <= n.hi_x && n.lo_y <= n.hi_y && n.lo_z <= n.hi_z)) return 0.0;
+  const double ex = double(n.hi_x) - n.lo_x, ey = double(n.hi_y) - n.lo_y, ez = double(n.hi_z) - n.lo_z;
+  return ex * ey + ey * ez + ez * ex;
+}
+
+}  // namespace
+
+BottomLevel BuildBottomLevel(std::span<const Vec3> vertices, std::span<const Triangle> triangles,
+                             uint32_t firstTriangleId, BlasSplit split) {
+  Filtered f = FilterTriangles(vertices, triangles);
+  TreeOptions options;
+  options.policy = split == BlasSplit::Sah ? Policy::Sah : Policy::Median;
+  options.maxLeaf = std::min<uint32_t>(kMaxLeafTriangles, RG_LEAF_MAX_TRIS);
+  options.coincidentLeaf = RG_LEAF_MAX_TRIS;
+  const Tree tree = BuildTree(f.prims, options);
+
+  BottomLevel level;
+  level.skippedDegenerate = f.degenerate;
+  level.skippedNonFinite = f.nonFinite;
+  level.nodes = Flatten(tree, [](const BuildNode& n) { return EncodeLeaf(n.first, n.count); });
+  level.leaves = tree.leaves;
+  level.maxDepth = tree.maxDepth;
+  level.sahCost = SahCost(level.nodes, false);
+  EmitTriangles(vertices, triangles, firstTriangleId, f.prims, level);
+  return level;
+}
+
+BottomLevel GatherTriangles(std::span<const Vec3> vertices, std::span<const Triangle> triangles,
+                            uint32_t firstTriangleId) {
+  Filtered f = FilterTriangles(vertices, triangles);
+  BottomLevel level;
+  level.skippedDegenerate = f.degenerate;
+  level.skippedNonFinite = f.nonFinite;
+  EmitTriangles(vertices, triangles, firstTriangleId, f.prims, level);
+  return level;
+}
+
+TopLevel BuildTopLevelSah(std::span<const Bounds> instanceBounds) {
+  return BuildTopLevel(instanceBounds, Policy::Sah);
+}
+
+TopLevel BuildTopLevelPaper(std::span<const Bounds> instanceBounds) {
+  return BuildTopLevel(instanceBounds, Policy::Paper);
+}
+
+double SahCost(std::span<const RgBvhNode> nodes, bool topLevel) {
+  if (nodes.empty()) return 0.0;
+  const double rootArea = HalfArea(nodes[0]);
+  double cost = 0.0;
+  for (const RgBvhNode& n : nodes) {
+    // A root without area (all primitives in one point) weighs every node fully.
+    const double weight = rootArea > 0.0 ? HalfArea(n) / rootArea : 1.0;
+    if (n.payload == RG_INNER_NODE)
+      cost += weight * kTraversalCost;
+    else
+      cost += weight * kIntersectionCost * (topLevel ? 1.0 : static_cast<double>(LeafCount(n.payload)));
+  }
+  return cost;
+}
+
+}  // namespace rg::bvh
