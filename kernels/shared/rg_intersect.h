@@ -15,26 +15,27 @@
 typedef struct RgRayPre {
   rg_float3 org;
   rg_float3 dir;
-  rg_float3 inv_dir;
+  rg_float3 inv_dir; /* 0 on axes the ray does not move along */
   int kx, ky, kz;
   float sx, sy, sz;
+  int zero_mask; /* bit k: |dir[k]| < RG_TINY_DIRECTION */
 } RgRayPre;
 
-/* Directions components this small are replaced before inversion so that
- * 0 * inf never turns a slab test into NaN; the sign is kept. */
+/* Direction components below this are "does not move along this axis": their
+ * inverse would overflow, and 0 * inf would make a slab test NaN. */
 #define RG_TINY_DIRECTION 1e-30f
 /* 1 + 2 * gamma(3), gamma(n) = n * eps / (1 - n * eps), eps = 2^-24. */
 #define RG_SLAB_SCALE 1.0000003576278687f
 
-RG_INLINE float rg_safe_inverse(float d) {
-  return 1.0f / (rg_fabs(d) < RG_TINY_DIRECTION ? rg_copysign(RG_TINY_DIRECTION, d) : d);
-}
+RG_INLINE float rg_safe_inverse(float d) { return rg_fabs(d) < RG_TINY_DIRECTION ? 0.0f : 1.0f / d; }
 
 RG_INLINE RgRayPre rg_ray_prepare(rg_float3 org, rg_float3 dir) {
   RgRayPre r;
   r.org = org;
   r.dir = dir;
   r.inv_dir = rg_make_float3(rg_safe_inverse(dir.x), rg_safe_inverse(dir.y), rg_safe_inverse(dir.z));
+  r.zero_mask = (rg_fabs(dir.x) < RG_TINY_DIRECTION ? 1 : 0) | (rg_fabs(dir.y) < RG_TINY_DIRECTION ? 2 : 0) |
+                (rg_fabs(dir.z) < RG_TINY_DIRECTION ? 4 : 0);
   rg_float3 ad = rg_abs3(dir);
   int kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
   int kx = kz + 1 == 3 ? 0 : kz + 1;
@@ -54,15 +55,31 @@ RG_INLINE RgRayPre rg_ray_prepare(rg_float3 org, rg_float3 dir) {
   return r;
 }
 
+/* One slab for an axis the ray does not move along: all of t when the origin
+ * lies in the closed slab (on a face plane included), none of it otherwise. */
+RG_INLINE void rg_static_slab(float lo, float hi, float o, float* tn, float* tf) {
+  int inside = lo <= o && o <= hi;
+  *tn = inside ? -RG_INFINITY : RG_INFINITY;
+  *tf = inside ? RG_INFINITY : -RG_INFINITY;
+}
+
 /* Slab test against [lo, hi]; returns 1 when the ray segment [tmin, tmax] meets the box. */
 RG_INLINE int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax) {
   rg_float3 t0 = (lo - r->org) * r->inv_dir;
   rg_float3 t1 = (hi - r->org) * r->inv_dir;
   rg_float3 tn = rg_min3(t0, t1);
   rg_float3 tf = rg_max3(t0, t1);
+  if (r->zero_mask) { /* rare: rays exactly along an axis or a coordinate plane */
+    float n, f;
+    if (r->zero_mask & 1) { rg_static_slab(lo.x, hi.x, r->org.x, &n, &f); tn.x = n; tf.x = f; }
+    if (r->zero_mask & 2) { rg_static_slab(lo.y, hi.y, r->org.y, &n, &f); tn.y = n; tf.y = f; }
+    if (r->zero_mask & 4) { rg_static_slab(lo.z, hi.z, r->org.z, &n, &f); tn.z = n; tf.z = f; }
+  }
   float t_near = rg_fmax(rg_fmax(tn.x, tn.y), rg_fmax(tn.z, tmin));
-  float t_far = rg_fmin(rg_fmin(tf.x, tf.y), tf.z) * RG_SLAB_SCALE;
-  return t_near <= rg_fmin(t_far, tmax) ? 1 : 0;
+  /* tmax is enlarged too: the triangle test may round a hit just below tmax
+   * whose box entry rounds just above it. */
+  float t_far = rg_fmin(rg_fmin(rg_fmin(tf.x, tf.y), tf.z), tmax) * RG_SLAB_SCALE;
+  return t_near <= t_far ? 1 : 0;
 }
 
 RG_INLINE int rg_intersect_node(const RgRayPre* r, RG_GLOBAL const RgBvhNode* n, float tmin, float tmax) {
