@@ -37,6 +37,9 @@ struct Case {
   uint32_t width = 160, height = 120, spp = 4, maxDepth = 4;
 };
 
+// Test names and failure messages show the case's name, not its bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 Frame RenderCase(Renderer& renderer, Scene& scene, const Case& c, BvhMode mode = BvhMode::Sah) {
   const Bounds bounds = scene.WorldBounds();
   Camera camera = c.camera ? *c.camera : FrameBounds(bounds, 45.0f, static_cast<float>(c.width) / c.height);
