@@ -32,16 +32,22 @@
 
 /* Adds sample p.sample of every pixel in rows [p.y0, p.y0 + p.rows) to accum. */
 __kernel void rg_render_pass(RgRenderParams p, RG_SCENE_ARGS, RG_SHADE_ARGS, uint has_normals,
-                             __global float4 *accum) {
+                             __global float4 *accum, __global uint *counters) {
   uint x = get_global_id(0);
   uint row = get_global_id(1);
   if (x >= p.camera.width || row >= p.rows) return;
   uint y = p.y0 + row;
   RG_SCENE_VIEW(p);
   RG_SHADE_VIEW(p, has_normals);
-  float3 c = rg_render_sample(&scene, &shade, &p, x, y, p.sample);
+  RgRayCounts counts = {0u, 0u};
+  float3 c = rg_render_sample(&scene, &shade, &p, x, y, p.sample, &counts);
   size_t index = (size_t)y * p.camera.width + x;
   accum[index] += (float4)(c, 1.0f);
+  if (p.count_rays) { /* benchmarks only: counts are deterministic, so timed runs leave this off */
+    atomic_inc(counters + RG_COUNT_PRIMARY);
+    atomic_add(counters + RG_COUNT_SHADOW, counts.shadow);
+    atomic_add(counters + RG_COUNT_SECONDARY, counts.secondary);
+  }
 }
 
 /* AOVs of rows [p.y0, p.y0 + p.rows). */

@@ -206,29 +206,45 @@ int RunBench(const RenderOptions& o) {
   Prepared p = Prepare(o);
   Renderer& renderer = OpenDevice(o.device);
   std::vector<double> kernelMs, totalMs;
-  uint64_t raysPerRun = static_cast<uint64_t>(o.width) * o.height * (o.traceOnly ? 1 : o.spp);
+  uint64_t primary = static_cast<uint64_t>(o.width) * o.height, shadow = 0, secondary = 0;
   if (o.traceOnly) {
     kernelMs = renderer.TimeTraceOnly(p.snapshot, p.camera, p.settings, o.repeat);
     totalMs = kernelMs;
   } else {
-    renderer.Render(p.snapshot, p.camera, p.settings);  // warm-up
+    // The warm-up counts rays by kind; counts do not depend on timing, so the
+    // timed renders run without the counters' atomics.
+    RenderSettings counting = p.settings;
+    counting.countRays = true;
+    renderer.Render(p.snapshot, p.camera, counting);
+    primary = renderer.LastStats().primaryRays;
+    shadow = renderer.LastStats().shadowRays;
+    secondary = renderer.LastStats().secondaryRays;
     for (uint32_t i = 0; i < o.repeat; ++i) {
       renderer.Render(p.snapshot, p.camera, p.settings);
       kernelMs.push_back(renderer.LastStats().kernelMs);
       totalMs.push_back(renderer.LastStats().totalMs);
     }
   }
-  double kMed = Median(kernelMs), tMed = Median(totalMs);
-  double rays = o.traceOnly ? raysPerRun / (kMed * 1e-3) : raysPerRun / (tMed * 1e-3);
+  const double kMed = Median(kernelMs), tMed = Median(totalMs);
+  // Trace-only figures are kernel time; rendered figures include the host side of the render.
+  const double seconds = (o.traceOnly ? kMed : tMed) * 1e-3;
+  auto perSecond = [&](uint64_t n) { return seconds > 0 ? static_cast<double>(n) / seconds : 0.0; };
+  const SceneSnapshot& snap = p.snapshot;
+  const double triangles = std::max<double>(1.0, static_cast<double>(snap.stats.triangles));
   std::string json = fmt::format(
-      "{{\"device\": \"{}\", \"platform\": \"{}\", \"scene\": \"{}\", \"bvh\": \"{}\", \"width\": {}, \"height\": {}, "
-      "\"spp\": {}, \"trace_only\": {}, \"repeat\": {}, \"triangles\": {}, \"build_ms\": {:.3f}, \"bvh_bytes\": {}, "
-      "\"scene_bytes\": {}, \"top_sah_cost\": {:.4f}, \"bottom_sah_cost\": {:.4f}, \"kernel_ms_median\": {:.3f}, "
-      "\"total_ms_median\": {:.3f}, \"primary_rays_per_s\": {:.1f}}}",
-      renderer.Device().name, renderer.Device().platform, p.snapshot.stats.triangles ? o.scene : o.scene,
-      o.bvh, o.width, o.height, o.traceOnly ? 1 : o.spp, o.traceOnly ? "true" : "false", o.repeat,
-      p.snapshot.stats.triangles, p.snapshot.stats.buildMs, p.snapshot.BvhBytes(), p.snapshot.SceneBytes(),
-      p.snapshot.stats.topSahCost, p.snapshot.stats.bottomSahCost, kMed, tMed, rays);
+      "{{\"device\": \"{}\", \"platform\": \"{}\", \"scene\": \"{}\", \"bvh\": \"{}\", \"width\": {}, "
+      "\"height\": {}, \"spp\": {}, \"max_depth\": {}, \"trace_only\": {}, \"repeat\": {}, \"triangles\": {}, "
+      "\"build_ms\": {:.3f}, \"top_nodes\": {}, \"bottom_nodes\": {}, \"top_sah_cost\": {:.4f}, "
+      "\"bottom_sah_cost\": {:.4f}, \"bvh_bytes\": {}, \"scene_bytes\": {}, \"bytes_per_triangle\": {:.2f}, "
+      "\"kernel_ms_median\": {:.3f}, \"total_ms_median\": {:.3f}, \"primary_rays\": {}, \"shadow_rays\": {}, "
+      "\"secondary_rays\": {}, \"primary_rays_per_s\": {:.1f}, \"shadow_rays_per_s\": {:.1f}, "
+      "\"secondary_rays_per_s\": {:.1f}, \"rays_per_s\": {:.1f}}}",
+      renderer.Device().name, renderer.Device().platform, o.scene, o.bvh, o.width, o.height,
+      o.traceOnly ? 1 : o.spp, o.maxDepth, o.traceOnly ? "true" : "false", o.repeat, snap.stats.triangles,
+      snap.stats.buildMs, snap.stats.topNodes, snap.stats.bottomNodes, snap.stats.topSahCost,
+      snap.stats.bottomSahCost, snap.BvhBytes(), snap.SceneBytes(),
+      static_cast<double>(snap.BvhBytes() + snap.SceneBytes()) / triangles, kMed, tMed, primary, shadow, secondary,
+      perSecond(primary), perSecond(shadow), perSecond(secondary), perSecond(primary + shadow + secondary));
   fmt::print("{}\n", json);
   if (!o.json.empty()) {
     std::ofstream out(o.json);

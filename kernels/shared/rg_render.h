@@ -7,12 +7,12 @@
 
 /* One sample of pixel (x, y): radiance along its stratified camera ray. */
 RG_INLINE rg_float3 rg_render_sample(const RgSceneView* s, const RgShadeView* v, const RgRenderParams* p, rg_uint x,
-                                     rg_uint y, rg_uint sample) {
+                                     rg_uint y, rg_uint sample, RgRayCounts* counts) {
   float sx, sy;
   rg_sample_position(x, y, sample, p->spp, p->seed, &sx, &sy);
   rg_float3 org = rg_make_float3(p->camera.px, p->camera.py, p->camera.pz);
   rg_float3 dir = rg_camera_direction(&p->camera, sx, sy);
-  return rg_radiance(s, v, org, dir, p->max_depth);
+  return rg_radiance(s, v, org, dir, p->max_depth, counts);
 }
 
 /* AOVs of pixel (x, y) from its centre ray: depth (t, +inf on a miss),

@@ -104,7 +104,7 @@ RG_INLINE int rg_light_sample(RG_GLOBAL const RgLight* l, rg_float3 p, rg_float3
 
 /* Emission, ambient and direct light (with shadow rays) at a surface. */
 RG_INLINE rg_float3 rg_shade_local(const RgSceneView* s, const RgShadeView* v, RG_GLOBAL const RgMaterial* m,
-                                   const RgSurface* surf, rg_float3 dir) {
+                                   const RgSurface* surf, rg_float3 dir, RgRayCounts* counts) {
   rg_float3 kd = rg_make_float3(m->kd_r, m->kd_g, m->kd_b);
   rg_float3 ks = rg_make_float3(m->ks_r, m->ks_g, m->ks_b);
   rg_float3 result = kd * v->world;
@@ -117,6 +117,7 @@ RG_INLINE rg_float3 rg_shade_local(const RgSceneView* s, const RgShadeView* v, R
     float cos_n = rg_dot(surf->ns, wi);
     if (!(cos_n > 0.0f) || !(rg_dot(surf->ng, wi) > 0.0f)) continue;
     RgHit occluder = rg_trace(s, shadow_org, wi, 0.0f, dist, 1);
+    counts->shadow++;
     if (occluder.triangle != RG_INVALID_ID) continue;
     rg_float3 h = rg_normalize3(wi - dir);
     float spec = rg_pow(rg_fmax(rg_dot(surf->ns, h), 0.0f), m->ns) * spec_norm;
@@ -144,7 +145,7 @@ RG_INLINE float rg_max_component(rg_float3 c) { return rg_fmax(c.x, rg_fmax(c.y,
 /* Radiance along a camera ray: the Whitted ray tree walked depth first with a
  * small explicit stack (reflection and refraction both branch). */
 RG_INLINE rg_float3 rg_radiance(const RgSceneView* s, const RgShadeView* v, rg_float3 org, rg_float3 dir,
-                                rg_uint max_depth) {
+                                rg_uint max_depth, RgRayCounts* counts) {
   RgPathEntry stack[RG_MAX_DEPTH_LIMIT + 2];
   int top = 1;
   stack[0].org = org;
@@ -154,6 +155,7 @@ RG_INLINE rg_float3 rg_radiance(const RgSceneView* s, const RgShadeView* v, rg_f
   rg_float3 color = rg_make_float3(0.0f, 0.0f, 0.0f);
   while (top > 0) {
     RgPathEntry e = stack[--top];
+    if (e.depth > 0u) counts->secondary++;
     RgHit hit = rg_trace(s, e.org, e.dir, 0.0f, RG_INFINITY, 0);
     if (hit.triangle == RG_INVALID_ID) {
       color += e.weight * v->world;
@@ -161,7 +163,7 @@ RG_INLINE rg_float3 rg_radiance(const RgSceneView* s, const RgShadeView* v, rg_f
     }
     RgSurface surf = rg_surface(s, v, e.dir, hit);
     RG_GLOBAL const RgMaterial* m = v->materials + surf.material;
-    color += e.weight * rg_shade_local(s, v, m, &surf, e.dir);
+    color += e.weight * rg_shade_local(s, v, m, &surf, e.dir, counts);
     if (e.depth >= max_depth) continue;
 
     float cos_i = rg_clampf(-rg_dot(e.dir, surf.ns), 0.0f, 1.0f);

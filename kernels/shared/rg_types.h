@@ -128,6 +128,17 @@ typedef struct RgHit {
   rg_uint pad0, pad1;
 } RgHit;
 
+/* Rays traced by one work-item, by kind (the camera ray is implied). */
+typedef struct RgRayCounts {
+  rg_uint shadow;
+  rg_uint secondary;
+} RgRayCounts;
+
+/* Counter slots of the ray-count buffer. */
+#define RG_COUNT_PRIMARY 0
+#define RG_COUNT_SHADOW 1
+#define RG_COUNT_SECONDARY 2
+
 /* Per-launch parameters, passed by value. */
 typedef struct RgRenderParams {
   RgCamera camera;
@@ -140,7 +151,7 @@ typedef struct RgRenderParams {
   rg_uint top_node_count;
   rg_uint instance_count;
   rg_uint seed;
-  rg_uint pad0;
+  rg_uint count_rays; /* 1: add this launch's rays to the counters (benchmarks) */
   float world_r, world_g, world_b;
   float pad1;
 } RgRenderParams;

@@ -64,7 +64,8 @@ Frame CpuRender(const SceneSnapshot& snapshot, const Camera& camera, const Rende
     for (uint32_t x = 0; x < f.width; ++x) {
       float* px = f.rgba.data() + (static_cast<size_t>(y) * f.width + x) * 4;
       for (uint32_t s = 0; s < settings.spp; ++s) {
-        rg_float3 c = rg_render_sample(&v.scene, &v.shade, &p, x, y, s);
+        RgRayCounts counts{0u, 0u};
+        rg_float3 c = rg_render_sample(&v.scene, &v.shade, &p, x, y, s, &counts);
         px[0] += c.x;
         px[1] += c.y;
         px[2] += c.z;

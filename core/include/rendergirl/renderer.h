@@ -25,6 +25,8 @@ struct RenderStats {
   double kernelMs = 0.0;     ///< sum of profiled kernel times
   double totalMs = 0.0;      ///< host clock around the whole render
   uint64_t primaryRays = 0;  ///< camera rays traced
+  uint64_t shadowRays = 0;     ///< shadow rays traced (only with RenderSettings::countRays)
+  uint64_t secondaryRays = 0;  ///< reflection and refraction rays (only with RenderSettings::countRays)
   uint32_t launches = 0;
 };
 

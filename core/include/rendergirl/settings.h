@@ -36,6 +36,9 @@ struct RenderSettings {
   uint32_t maxDepth = 4;  ///< reflection/refraction bounces (0..8)
   BvhMode bvh = BvhMode::Sah;
   uint32_t aovs = kAovNone;
+  /// Count rays by kind (RenderStats); costs atomics, so benchmarks count in a
+  /// separate run from the timed ones.
+  bool countRays = false;
   /// Largest accepted width * height (guards against absurd sizes before any allocation).
   static constexpr uint64_t kMaxPixels = 16384ull * 16384ull;
   static constexpr uint32_t kMaxDimension = 32768;

@@ -329,7 +329,11 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
 
   cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
   d.Fill(accum.Get(), pixels * 16);
+  cl::Memory counters = d.CreateBuffer(CL_MEM_READ_WRITE, 16);
+  d.Fill(counters.Get(), 16);
   RgRenderParams params = d.BaseParams(cam, settings);
+  params.count_rays = settings.countRays ? 1u : 0u;
+  uint64_t counted[3] = {0, 0, 0};
 
   Frame frame;
   frame.width = w;
@@ -394,13 +398,20 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
   }
 
   cl_uint arg = d.SetSceneArgs(d.render.Get(), params, true);
-  cl_mem accumMem = accum.Get();
-  d.SetArg(d.render.Get(), arg, accumMem);
+  cl_mem accumMem = accum.Get(), counterMem = counters.Get();
+  d.SetArg(d.render.Get(), arg++, accumMem);
+  d.SetArg(d.render.Get(), arg, counterMem);
   for (uint32_t s = 0; s < settings.spp && !cancelled; ++s) {
     params.sample = s;
     for (uint32_t y0 = 0; y0 < h && !cancelled;) {
       uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
       runBand(d.render.Get(), y0, n);
+      if (settings.countRays) {  // per launch, so 32-bit device counters never wrap
+        uint32_t c[4] = {0, 0, 0, 0};
+        d.Read(counterMem, 16, c);
+        for (int k = 0; k < 3; ++k) counted[k] += c[k];
+        d.Fill(counterMem, 16);
+      }
       for (uint32_t y = y0; y < y0 + n; ++y) rowSamples[y]++;
       y0 += n;
       doneWork += static_cast<double>(n) * w;
@@ -410,6 +421,11 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
   }
   d.stats.primaryRays = 0;
   for (uint32_t y = 0; y < h; ++y) d.stats.primaryRays += static_cast<uint64_t>(rowSamples[y]) * w;
+  if (settings.countRays && counted[RG_COUNT_PRIMARY] != d.stats.primaryRays)
+    throw Error(fmt::format("ray counters disagree with the launches ({} counted, {} launched)",
+                            counted[RG_COUNT_PRIMARY], d.stats.primaryRays));
+  d.stats.shadowRays = counted[RG_COUNT_SHADOW];
+  d.stats.secondaryRays = counted[RG_COUNT_SECONDARY];
 
   frame.rgba.resize(pixels * 4);
   d.Read(accumMem, pixels * 16, frame.rgba.data());
