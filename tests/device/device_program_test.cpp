@@ -68,7 +68,7 @@ TEST(ProgramCache, ChangedSourceIsNotServedFromCache) {
   std::string dir = test::TempDir("program_cache_changed");
   ScopedEnv cache("RENDERGIRL_CACHE_DIR", dir);
   std::string kernels = test::TempDir("kernel_override_changed");
-  fs::copy(fs::path(RG_SOURCE_DIR) / "kernels", kernels, fs::copy_options::recursive);
+  fs::copy(fs::path(test::SourceDir()) / "kernels", kernels, fs::copy_options::recursive);
   ScopedEnv override("RENDERGIRL_KERNEL_DIR", kernels);
   Renderer a;
   a.Open(DeviceSpec());
@@ -87,7 +87,7 @@ TEST(ProgramBuild, CompilerErrorsComeBackWithTheLog) {
   if (ListDevices().empty()) GTEST_SKIP() << "no OpenCL device on this host";
   ScopedEnv cache("RENDERGIRL_CACHE_DIR", "off");
   std::string kernels = test::TempDir("kernel_override_broken");
-  fs::copy(fs::path(RG_SOURCE_DIR) / "kernels", kernels, fs::copy_options::recursive);
+  fs::copy(fs::path(test::SourceDir()) / "kernels", kernels, fs::copy_options::recursive);
   {
     std::ofstream out(fs::path(kernels) / "rg_render.cl", std::ios::app);
     out << "\n__kernel void rg_broken(void) { this_is_not_declared = 1; }\n";

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 #include "support/image_compare.h"
 
+#include "support/test_paths.h"
+
 #include <rendergirl/image_io.h>
 
 #include <algorithm>
@@ -38,7 +40,7 @@ ImageDiff CompareImages(const Frame& a, const Frame& b, double tolerance) {
 
 ImageDiff CompareWithReference(const Frame& frame, const std::string& name, double tolerance, bool* updated) {
   namespace fs = std::filesystem;
-  fs::path path = fs::path(RG_SOURCE_DIR) / "tests" / "render" / "references" / (name + ".png");
+  fs::path path = fs::path(SourceDir()) / "tests" / "render" / "references" / (name + ".png");
   *updated = false;
   if (const char* update = std::getenv("RG_UPDATE_REFERENCES"); update && std::string(update) == "1") {
     fs::create_directories(path.parent_path());

@@ -1,16 +1,22 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 #include "support/test_paths.h"
 
+#include <cstdlib>
 #include <filesystem>
 
 namespace rg::test {
 
+std::string SourceDir() {
+  const char* dir = std::getenv("RG_TEST_SOURCE_DIR");
+  return dir && *dir ? std::string(dir) : std::string(RG_SOURCE_DIR);
+}
+
 std::string BundledScene(const std::string& relative) {
-  return (std::filesystem::path(RG_SOURCE_DIR) / "scenes" / relative).string();
+  return (std::filesystem::path(SourceDir()) / "scenes" / relative).string();
 }
 
 std::string SharedScene(const std::string& relative) {
-  auto p = std::filesystem::path(RG_SOURCE_DIR).parent_path() / "shared" / "scenes" / relative;
+  auto p = std::filesystem::path(SourceDir()).parent_path() / "shared" / "scenes" / relative;
   return std::filesystem::exists(p) ? p.string() : std::string();
 }
 

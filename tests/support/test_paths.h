@@ -5,6 +5,9 @@
 
 namespace rg::test {
 
+/// The project's source tree: RG_TEST_SOURCE_DIR from the environment when set
+/// (test binaries carried to another machine), else the tree they were built from.
+std::string SourceDir();
 /// Absolute path of a file under the project's scenes/ folder.
 std::string BundledScene(const std::string& relative);
 /// Absolute path under ../shared/scenes (large scenes not bundled); empty when absent.

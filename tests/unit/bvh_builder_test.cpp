@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 #include "bvh/bvh_builder.h"
+#include "support/test_paths.h"
 
 #include <rendergirl/error.h>
 
@@ -100,10 +101,9 @@ MeshData ReadObjGeometry(const std::string& path) {
 }
 
 std::string SceneFile(const std::string& relative) {
-  const std::filesystem::path bundled = std::filesystem::path(RG_SOURCE_DIR) / "scenes" / relative;
+  const std::filesystem::path bundled = std::filesystem::path(test::BundledScene(relative));
   if (std::filesystem::exists(bundled)) return bundled.string();
-  const std::filesystem::path shared = std::filesystem::path(RG_SOURCE_DIR "/../shared/scenes") / relative;
-  return std::filesystem::exists(shared) ? shared.string() : std::string();
+  return test::SharedScene(relative);
 }
 
 struct Box {

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: LGPL-3.0-or-later
+# Packs what a GPU machine without Debian's -dev packages needs into .device/
+# (git-ignored): binaries built here, the shared libraries they load, and
+# compressed copies of the large scenes. Usage: scripts/device_bundle.sh [BUILD_DIR]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${1:-$root/build}"
+out="$root/.device"
+rm -rf "$out"
+mkdir -p "$out/bin" "$out/lib" "$out/scenes"
+for b in interfaces/console/rendergirl tests/rg_device_tests tests/rg_render_tests bench/rg_bench; do
+  [ -x "$build/$b" ] && cp "$build/$b" "$out/bin/"
+done
+# Libraries outside glibc/libstdc++ and the OpenCL loader (the GPU machine has its own).
+for b in "$out"/bin/*; do
+  ldd "$b" | awk '/=> \// {print $3}'
+done | sort -u | grep -vE '/(libc|libm|libstdc\+\+|libgcc_s|libOpenCL|ld-linux)[.-]' | while read -r lib; do
+  case "$lib" in
+    *libembree3*) xz -T2 -6 -c "$lib" >"$out/lib/$(basename "$lib").xz" ;;
+    *) cp -L "$lib" "$out/lib/" ;;
+  esac
+done
+shared="$root/../shared/scenes"
+for s in crytek_sponza/sponza.obj crytek_sponza/sponza.mtl conference/conference.obj; do
+  if [ -f "$shared/$s" ]; then
+    mkdir -p "$out/scenes/$(dirname "$s")"
+    gzip -c "$shared/$s" >"$out/scenes/$s.gz"
+  fi
+done
+du -sh "$out"
