@@ -14,6 +14,8 @@
   RgSceneView scene;                                                                                   \
   scene.top = top;                                                                                     \
   scene.bottom = bottom;                                                                               \
+  scene.top2 = (__global const RgBvhPair *)top; /* ordered mode: the same buffers hold pairs */       \
+  scene.bottom2 = (__global const RgBvhPair *)bottom;                                                  \
   scene.tris = tris;                                                                                   \
   scene.meshes = meshes;                                                                               \
   scene.instances = instances;                                                                         \

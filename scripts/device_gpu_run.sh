@@ -36,16 +36,20 @@ if [ "$what" = bench ] || [ "$what" = all ]; then
   : >"$rows"
   for size in "1920 1080" "3840 2160"; do
     set -- $size
-    "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh sah --device gpu --repeat 7 --trace-only >>"$rows" 2>>"$out/bench.err"
-    # paper mode tests every triangle of each object a ray's box test reaches: 1080p only
-    [ "$1" = 1920 ] && "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh paper --device gpu --repeat 3 --trace-only >>"$rows" 2>>"$out/bench.err"
-    "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh sah --device gpu --repeat 5 --light sun:-0.3,-1,-0.2 >>"$rows" 2>>"$out/bench.err"
+    for bvh in ordered sah; do
+      "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh "$bvh" --device gpu --repeat 7 --trace-only >>"$rows" 2>>"$out/bench.err"
+      "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh "$bvh" --device gpu --repeat 5 --light sun:-0.3,-1,-0.2 >>"$rows" 2>>"$out/bench.err"
+    done
   done
+  # paper mode tests every triangle of each object a ray's box test reaches: a quarter of 1080p
+  "$rg" bench "$sponza" $cam --width 960 --height 540 --bvh paper --device gpu --repeat 2 --trace-only >>"$rows" 2>>"$out/bench.err"
   for s in stanford_bunny/stanford-bunny.obj fish_blub/fish.obj hyperion/hyperion.obj; do
-    for bvh in sah paper; do
+    for bvh in ordered sah paper; do
       "$rg" bench "$root/scenes/$s" --width 1920 --height 1080 --bvh "$bvh" --device gpu --repeat 5 --trace-only >>"$rows" 2>>"$out/bench.err"
     done
   done
+  # The same trace-only figure on the machine's CPU through PoCL, for scale.
+  "$rg" bench "$sponza" $cam --width 1920 --height 1080 --bvh ordered --device cpu --repeat 3 --trace-only >>"$rows" 2>>"$out/bench.err"
   python3 - "$rows" <<'PY'
 import json, sys
 for line in open(sys.argv[1]):

@@ -8,12 +8,20 @@
 
 namespace rg {
 
-const char* BvhModeName(BvhMode mode) { return mode == BvhMode::Paper ? "paper" : "sah"; }
+const char* BvhModeName(BvhMode mode) {
+  switch (mode) {
+    case BvhMode::Paper: return "paper";
+    case BvhMode::Sah: return "sah";
+    case BvhMode::Ordered: return "ordered";
+  }
+  return "sah";
+}
 
 BvhMode ParseBvhMode(const std::string& name) {
   if (name == "paper") return BvhMode::Paper;
   if (name == "sah") return BvhMode::Sah;
-  throw Error(fmt::format("unknown BVH mode '{}' (expected paper or sah)", name));
+  if (name == "ordered") return BvhMode::Ordered;
+  throw Error(fmt::format("unknown BVH mode '{}' (expected paper, sah or ordered)", name));
 }
 
 void ValidateSettings(const RenderSettings& s) {

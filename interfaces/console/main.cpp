@@ -53,7 +53,7 @@ void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
                   "repeatable (default: one point light near the camera)");
   cmd->add_option("--world", o.world, "background and ambient colour R,G,B (linear)");
   cmd->add_option("--device", o.device, "INDEX | NAME substring | gpu | cpu (default: first GPU, else CPU)");
-  cmd->add_option("--bvh", o.bvh, "paper | sah")->capture_default_str();
+  cmd->add_option("--bvh", o.bvh, "paper | sah | ordered")->capture_default_str();
   cmd->add_option("--max-depth", o.maxDepth, "reflection/refraction depth (0..8)")->capture_default_str();
   cmd->add_flag("-v,--verbose", o.verbose, "log progress details to stderr");
 }
@@ -179,7 +179,7 @@ int RunInfo(const std::string& path, const std::string& bvh) {
   else
     fmt::print("bounds: empty\n");
   std::vector<BvhMode> modes;
-  if (bvh.empty()) modes = {BvhMode::Paper, BvhMode::Sah};
+  if (bvh.empty()) modes = {BvhMode::Paper, BvhMode::Sah, BvhMode::Ordered};
   else modes = {ParseBvhMode(bvh)};
   for (BvhMode m : modes) {
     SceneSnapshot snap = sm.Snapshot(m);
@@ -273,7 +273,7 @@ int main(int argc, char** argv) {
   std::string infoBvh;
   CLI::App* info = app.add_subcommand("info", "scene statistics and BVH figures");
   info->add_option("scene", o.scene, "OBJ file")->required();
-  info->add_option("--bvh", infoBvh, "paper | sah (default: both)");
+  info->add_option("--bvh", infoBvh, "paper | sah | ordered (default: all)");
 
   CLI::App* bench = app.add_subcommand("bench", "time renders and print one JSON object");
   bench->add_option("scene", o.scene, "OBJ file")->required();

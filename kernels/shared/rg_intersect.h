@@ -63,8 +63,10 @@ RG_INLINE void rg_static_slab(float lo, float hi, float o, float* tn, float* tf)
   *tf = inside ? RG_INFINITY : -RG_INFINITY;
 }
 
-/* Slab test against [lo, hi]; returns 1 when the ray segment [tmin, tmax] meets the box. */
-RG_INLINE int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax) {
+/* Slab test against [lo, hi]: 1 when the ray segment [tmin, tmax] meets the
+ * box, with the entry distance in *t_enter (for ordering children). */
+RG_INLINE int rg_intersect_box_enter(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax,
+                                     float* t_enter) {
   rg_float3 t0 = (lo - r->org) * r->inv_dir;
   rg_float3 t1 = (hi - r->org) * r->inv_dir;
   rg_float3 tn = rg_min3(t0, t1);
@@ -79,7 +81,14 @@ RG_INLINE int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, fl
   /* tmax is enlarged too: the triangle test may round a hit just below tmax
    * whose box entry rounds just above it. */
   float t_far = rg_fmin(rg_fmin(rg_fmin(tf.x, tf.y), tf.z), tmax) * RG_SLAB_SCALE;
+  *t_enter = t_near;
   return t_near <= t_far ? 1 : 0;
+}
+
+/* Slab test against [lo, hi]; returns 1 when the ray segment [tmin, tmax] meets the box. */
+RG_INLINE int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax) {
+  float t_enter;
+  return rg_intersect_box_enter(r, lo, hi, tmin, tmax, &t_enter);
 }
 
 RG_INLINE int rg_intersect_node(const RgRayPre* r, RG_GLOBAL const RgBvhNode* n, float tmin, float tmax) {

@@ -6,7 +6,7 @@
 
 #include "rg_types.h"
 
-#define RG_LAYOUT_PROBE_SIZE 25
+#define RG_LAYOUT_PROBE_SIZE 28
 #define RG_OFFSET_IN(var, field) ((rg_uint)((char*)&(var).field - (char*)&(var)))
 
 RG_INLINE void rg_layout_probe(RG_GLOBAL rg_uint* out) {
@@ -21,6 +21,7 @@ RG_INLINE void rg_layout_probe(RG_GLOBAL rg_uint* out) {
   RgRay ray;
   RgHit hit;
   RgRenderParams params;
+  RgBvhPair pair;
   out[0] = (rg_uint)sizeof(RgBvhNode);
   out[1] = RG_OFFSET_IN(node, escape);
   out[2] = RG_OFFSET_IN(node, payload);
@@ -46,6 +47,9 @@ RG_INLINE void rg_layout_probe(RG_GLOBAL rg_uint* out) {
   out[22] = RG_OFFSET_IN(params, world_r);
   out[23] = RG_OFFSET_IN(hit, instance);
   out[24] = RG_OFFSET_IN(inst, o2w);
+  out[25] = (rg_uint)sizeof(RgBvhPair);
+  out[26] = RG_OFFSET_IN(pair, r_lo_x);
+  out[27] = RG_OFFSET_IN(pair, right_count);
 }
 
 #endif /* RG_PROBE_H */

@@ -11,8 +11,10 @@
 #include "rg_intersect.h"
 
 typedef struct RgSceneView {
-  RG_GLOBAL const RgBvhNode* top;
+  RG_GLOBAL const RgBvhNode* top; /* paper, sah */
   RG_GLOBAL const RgBvhNode* bottom;
+  RG_GLOBAL const RgBvhPair* top2; /* ordered */
+  RG_GLOBAL const RgBvhPair* bottom2;
   RG_GLOBAL const RgTriangle* tris;
   RG_GLOBAL const RgMesh* meshes;
   RG_GLOBAL const RgInstance* instances;
@@ -50,11 +52,13 @@ RG_INLINE rg_float3 rg_xform_normal(RG_GLOBAL const float* m, rg_float3 n) {
 }
 
 /* Tests triangles [first, first + count) of the triangle array; returns 1 when
- * any_hit found one (the caller stops), else 0. Updates *hit on a better hit. */
+ * any_hit found one (the caller stops), else 0. Updates *hit on a better hit.
+ * In a merged bottom level each triangle names its own instance. */
 RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
-                                rg_uint instance, float tmin, int any_hit, RgHit* hit) {
+                                rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint i = first; i < first + count; ++i) {
     RG_GLOBAL const RgTriangle* tri = s->tris + i;
+    rg_uint instance = merged ? tri->instance : group_instance;
     float t, u, v;
     /* Once a hit exists, accept t equal to it, so ties can be ordered below. */
     float limit = hit->triangle == RG_INVALID_ID ? hit->t : hit->t * RG_SLAB_SCALE;
@@ -75,8 +79,149 @@ RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint
   return 0;
 }
 
+RG_INLINE int rg_pair_left(RG_GLOBAL const RgBvhPair* n, const RgRayPre* r, float tmin, float tmax, float* t) {
+  return rg_intersect_box_enter(r, rg_make_float3(n->l_lo_x, n->l_lo_y, n->l_lo_z),
+                                rg_make_float3(n->l_hi_x, n->l_hi_y, n->l_hi_z), tmin, tmax, t);
+}
+
+RG_INLINE int rg_pair_right(RG_GLOBAL const RgBvhPair* n, const RgRayPre* r, float tmin, float tmax, float* t) {
+  return rg_intersect_box_enter(r, rg_make_float3(n->r_lo_x, n->r_lo_y, n->r_lo_z),
+                                rg_make_float3(n->r_hi_x, n->r_hi_y, n->r_hi_z), tmin, tmax, t);
+}
+
+/* A stacked subtree is still worth entering: its box was entered no later
+ * than the best hit (with the slab test's margin, so ties are kept). */
+RG_INLINE int rg_still_open(float t_enter, float best) { return t_enter <= best * RG_SLAB_SCALE || best == RG_INFINITY; }
+
+/* Ordered walk of one instance's bottom level: both children's boxes from one
+ * node, leaves tested at once, the nearer inner child entered first and the
+ * other pushed with its entry distance. Returns 1 when any_hit found a hit. */
+RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance,
+                                      int merged, float tmin, int any_hit, RgHit* hit) {
+  if (mesh.node_count == 0u) return 0;
+  RG_GLOBAL const RgBvhPair* nodes = s->bottom2 + mesh.node_offset;
+  int stack_node[RG_STACK_SIZE];
+  float stack_t[RG_STACK_SIZE];
+  int sp = 0;
+  int cur = 0;
+  for (;;) {
+    RG_GLOBAL const RgBvhPair* n = nodes + cur;
+    float tl, tr;
+    int hl = rg_pair_left(n, r, tmin, hit->t, &tl);
+    int hr = rg_pair_right(n, r, tmin, hit->t, &tr);
+    if (hl && n->left < 0) {
+      if (rg_test_triangles(s, r, mesh.tri_offset + (rg_uint)(~n->left), n->left_count, instance, merged, tmin,
+                            any_hit, hit))
+        return 1;
+      hl = 0;
+    }
+    if (hr && n->right < 0) {
+      if (rg_test_triangles(s, r, mesh.tri_offset + (rg_uint)(~n->right), n->right_count, instance, merged, tmin,
+                            any_hit, hit))
+        return 1;
+      hr = 0;
+    }
+    if (hl && hr) {
+      int near_first = tl <= tr;
+      stack_node[sp] = near_first ? n->right : n->left;
+      stack_t[sp] = near_first ? tr : tl;
+      ++sp;
+      cur = near_first ? n->left : n->right;
+      continue;
+    }
+    if (hl) {
+      cur = n->left;
+      continue;
+    }
+    if (hr) {
+      cur = n->right;
+      continue;
+    }
+    for (;;) {
+      if (sp == 0) return 0;
+      --sp;
+      if (rg_still_open(stack_t[sp], hit->t)) break;
+    }
+    cur = stack_node[sp];
+  }
+}
+
+RG_INLINE int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir, const RgRayPre* world,
+                                 rg_uint first, rg_uint count, float tmin, int any_hit, RgHit* hit) {
+  for (rg_uint k = first; k < first + count; ++k) {
+    RG_GLOBAL const RgInstance* inst = s->instances + k;
+    RgRayPre object_ray = *world;
+    if ((inst->flags & RG_INSTANCE_IDENTITY) == 0u)
+      object_ray = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
+    int merged = (inst->flags & RG_INSTANCE_MERGED) != 0u;
+    if (rg_trace_bottom_ordered(s, &object_ray, s->meshes[inst->mesh], k, merged, tmin, any_hit, hit)) return 1;
+  }
+  return 0;
+}
+
+/* Ordered walk of the top level; its leaves hand the ray to bottom levels. */
+RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax,
+                                 int any_hit) {
+  RgHit hit = rg_miss();
+  hit.t = tmax;
+  if (s->top_count == 0u) {
+    hit.t = RG_INFINITY;
+    return hit;
+  }
+  RgRayPre world = rg_ray_prepare(org, dir);
+  int stack_node[RG_STACK_SIZE];
+  float stack_t[RG_STACK_SIZE];
+  int sp = 0;
+  int cur = 0;
+  for (;;) {
+    RG_GLOBAL const RgBvhPair* n = s->top2 + cur;
+    float tl, tr;
+    int hl = rg_pair_left(n, &world, tmin, hit.t, &tl);
+    int hr = rg_pair_right(n, &world, tmin, hit.t, &tr);
+    if (hl && n->left < 0) {
+      if (rg_trace_instances(s, org, dir, &world, (rg_uint)(~n->left), n->left_count, tmin, any_hit, &hit)) return hit;
+      hl = 0;
+    }
+    if (hr && n->right < 0) {
+      if (rg_trace_instances(s, org, dir, &world, (rg_uint)(~n->right), n->right_count, tmin, any_hit, &hit))
+        return hit;
+      hr = 0;
+    }
+    if (hl && hr) {
+      int near_first = tl <= tr;
+      stack_node[sp] = near_first ? n->right : n->left;
+      stack_t[sp] = near_first ? tr : tl;
+      ++sp;
+      cur = near_first ? n->left : n->right;
+      continue;
+    }
+    if (hl) {
+      cur = n->left;
+      continue;
+    }
+    if (hr) {
+      cur = n->right;
+      continue;
+    }
+    int done = 0;
+    for (;;) {
+      if (sp == 0) {
+        done = 1;
+        break;
+      }
+      --sp;
+      if (rg_still_open(stack_t[sp], hit.t)) break;
+    }
+    if (done) break;
+    cur = stack_node[sp];
+  }
+  if (hit.triangle == RG_INVALID_ID) hit.t = RG_INFINITY;
+  return hit;
+}
+
 /* Closest hit (any_hit = 0) or any hit in (tmin, tmax). */
 RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
+  if (s->mode == RG_BVH_ORDERED) return rg_trace_ordered(s, org, dir, tmin, tmax, any_hit);
   RgHit hit = rg_miss();
   hit.t = tmax;
   RgRayPre world = rg_ray_prepare(org, dir);
@@ -98,7 +243,8 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
       object_ray = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
     RgMesh mesh = s->meshes[inst->mesh];
     if (s->mode == RG_BVH_PAPER) {
-      if (rg_test_triangles(s, &object_ray, mesh.tri_offset, mesh.tri_count, instance, tmin, any_hit, &hit)) return hit;
+      if (rg_test_triangles(s, &object_ray, mesh.tri_offset, mesh.tri_count, instance, 0, tmin, any_hit, &hit))
+        return hit;
     } else {
       rg_uint j = 0u;
       while (j < mesh.node_count) {
@@ -113,7 +259,7 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
         }
         rg_uint first = mesh.tri_offset + ((rg_uint)bn->payload >> RG_LEAF_COUNT_BITS);
         rg_uint count = (rg_uint)bn->payload & (rg_uint)RG_LEAF_MAX_TRIS;
-        if (rg_test_triangles(s, &object_ray, first, count, instance, tmin, any_hit, &hit)) return hit;
+        if (rg_test_triangles(s, &object_ray, first, count, instance, 0, tmin, any_hit, &hit)) return hit;
         j = (rg_uint)bn->escape;
       }
     }

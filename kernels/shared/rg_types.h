@@ -18,6 +18,11 @@
 /* BVH modes (RgRenderParams.bvh_mode). */
 #define RG_BVH_PAPER 0
 #define RG_BVH_SAH 1
+#define RG_BVH_ORDERED 2
+
+/* Entries of the ordered traversal's stack, per level; the builder bounds
+ * every tree's depth below it (bvh_builder.h, kMaxSahDepth). */
+#define RG_STACK_SIZE 64
 
 /* Light types. */
 #define RG_LIGHT_POINT 0
@@ -26,6 +31,9 @@
 
 /* Instance flags. */
 #define RG_INSTANCE_IDENTITY 1u
+/* The instance stands for a group of untransformed instances sharing one
+ * bottom level; each triangle names its own instance (RgTriangle.instance). */
+#define RG_INSTANCE_MERGED 2u
 
 /* AOV flags (RgRenderParams.aov_flags). */
 #define RG_AOV_DEPTH 1u
@@ -33,7 +41,8 @@
 #define RG_AOV_OBJECT 4u
 #define RG_AOV_TRIANGLE 8u
 
-/* One node of a flattened, pre-order BVH ("traversal array"). On a miss, or
+/* One node of a flattened, pre-order BVH ("traversal array"), the layout of
+ * the paper and sah modes. On a miss, or
  * after a leaf, the walk jumps to `escape`; on a hit of an inner node it goes
  * to the next entry. An escape equal to the node count ends the walk.
  * payload: RG_INNER_NODE for inner nodes; in a top level the instance index;
@@ -45,15 +54,31 @@ typedef struct RgBvhNode {
   rg_int payload;
 } RgBvhNode;
 
+/* A node of the ordered layout: the boxes of both children, so one fetch
+ * decides which to visit and in what order. A child link >= 0 is an inner node
+ * index; < 0 is a leaf whose first primitive is ~link (-link - 1) and whose
+ * primitive count is the matching count (0 for an absent child, whose box is
+ * empty). Bottom-level primitives are triangles, top-level ones instances. */
+typedef struct RgBvhPair {
+  float l_lo_x, l_lo_y, l_lo_z;
+  rg_int left;
+  float l_hi_x, l_hi_y, l_hi_z;
+  rg_uint left_count;
+  float r_lo_x, r_lo_y, r_lo_z;
+  rg_int right;
+  float r_hi_x, r_hi_y, r_hi_z;
+  rg_uint right_count;
+} RgBvhPair;
+
 /* A triangle as intersected: the exact vertices (edges would round and break
  * watertightness) and its load-order id. Stored in bottom-level leaf order. */
 typedef struct RgTriangle {
   float ax, ay, az;
   rg_uint id;
   float bx, by, bz;
-  rg_uint pad0;
+  rg_uint instance; /* in a merged bottom level: the instance it belongs to */
   float cx, cy, cz;
-  rg_uint pad1;
+  rg_uint pad0;
 } RgTriangle;
 
 /* Per-triangle shading data in load order (indexed by RgTriangle.id). */
@@ -160,6 +185,9 @@ typedef struct RgRenderParams {
 #include <cstddef>
 static_assert(sizeof(RgBvhNode) == 32, "RgBvhNode layout");
 static_assert(offsetof(RgBvhNode, escape) == 12 && offsetof(RgBvhNode, payload) == 28, "RgBvhNode offsets");
+static_assert(sizeof(RgBvhPair) == 64 && offsetof(RgBvhPair, left) == 12 && offsetof(RgBvhPair, r_lo_x) == 32 &&
+                  offsetof(RgBvhPair, right_count) == 60,
+              "RgBvhPair layout");
 static_assert(sizeof(RgTriangle) == 48 && offsetof(RgTriangle, id) == 12 && offsetof(RgTriangle, cx) == 32,
               "RgTriangle layout");
 static_assert(sizeof(RgFace) == 16 && offsetof(RgFace, material) == 12, "RgFace layout");

@@ -115,6 +115,7 @@ struct View {
   std::vector<RgRay> paperRays;  // every paperStride-th ray
   uint32_t paperStride = 1;
   std::vector<RgHit> devicePaper, cpuPaper, deviceSahOfPaperRays;
+  std::vector<RgHit> deviceOrdered, cpuOrdered, deviceOrderedAny;
 };
 
 struct SceneHits {
@@ -142,6 +143,7 @@ const SceneHits& Hits(const SceneCase& c, Renderer& renderer) {
   SnapshotBuilder builder;
   const SceneSnapshot sah = builder.Build(scene, BvhMode::Sah);
   const SceneSnapshot paper = builder.Build(scene, BvhMode::Paper);
+  const SceneSnapshot ordered = builder.Build(scene, BvhMode::Ordered);
   const EmbreeReference embree(scene);
 
   const Bounds bounds = scene.WorldBounds();
@@ -159,6 +161,9 @@ const SceneHits& Hits(const SceneCase& c, Renderer& renderer) {
     v.deviceSah = renderer.Trace(sah, v.rays);
     v.deviceAny = renderer.Trace(sah, v.rays, true);
     v.cpuSah = CpuTrace(sah, v.rays);
+    v.deviceOrdered = renderer.Trace(ordered, v.rays);
+    v.deviceOrderedAny = renderer.Trace(ordered, v.rays, true);
+    v.cpuOrdered = CpuTrace(ordered, v.rays);
     v.embree = embree.Intersect(v.rays);
     v.embreeOccluded = embree.Occluded(v.rays);
     v.paperStride = static_cast<uint32_t>(
@@ -240,7 +245,8 @@ TEST_P(DeviceHits, EqualTheCpuReferenceBitForBit) {
   for (const View& v : h->views) {
     SCOPED_TRACE(std::string(c.name) + ", " + v.name + " camera");
     for (auto [device, cpu, mode] :
-         {std::tuple{&v.deviceSah, &v.cpuSah, "sah"}, std::tuple{&v.devicePaper, &v.cpuPaper, "paper"}}) {
+         {std::tuple{&v.deviceSah, &v.cpuSah, "sah"}, std::tuple{&v.devicePaper, &v.cpuPaper, "paper"},
+          std::tuple{&v.deviceOrdered, &v.cpuOrdered, "ordered"}}) {
       ASSERT_EQ(device->size(), cpu->size());
       uint64_t differ = 0;
       std::string first;
@@ -284,6 +290,32 @@ TEST_P(DeviceHits, PaperAndSahModesNameTheSameTriangles) {
     std::cout << "[ hits     ] " << c.name << " (" << v.name << ", " << v.paperRays.size() << " rays, stride "
               << v.paperStride << "): paper vs sah differ on " << differ << "\n";
     EXPECT_EQ(differ, 0u) << examples.str();
+  }
+}
+
+TEST_P(DeviceHits, OrderedAndSahModesGiveTheSameHits) {
+  // The ordered mode walks the same bottom-level trees (merged or not) in
+  // another order: the same triangle, instance and t bits for every ray, and
+  // the same any-hit answers.
+  std::string skip;
+  const SceneHits* h = Get(&skip);
+  if (!h) GTEST_SKIP() << skip;
+  const SceneCase& c = GetParam();
+  for (const View& v : h->views) {
+    SCOPED_TRACE(std::string(c.name) + ", " + v.name + " camera");
+    uint64_t differ = 0, anyDiffer = 0;
+    std::ostringstream examples;
+    for (size_t i = 0; i < v.rays.size(); ++i) {
+      const RgHit& o = v.deviceOrdered[i];
+      const RgHit& s = v.deviceSah[i];
+      if ((v.deviceOrderedAny[i].triangle == RG_INVALID_ID) != (v.deviceAny[i].triangle == RG_INVALID_ID)) ++anyDiffer;
+      if (o.triangle == s.triangle && o.instance == s.instance && SameBits(o.t, s.t)) continue;
+      if (differ++ < 8) examples << "\n  ray " << i << ": ordered " << Describe(o) << " sah " << Describe(s);
+    }
+    std::cout << "[ hits     ] " << c.name << " (" << v.name << "): ordered vs sah differ on " << differ
+              << ", any-hit on " << anyDiffer << "\n";
+    EXPECT_EQ(differ, 0u) << examples.str();
+    EXPECT_EQ(anyDiffer, 0u);
   }
 }
 

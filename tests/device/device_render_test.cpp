@@ -80,7 +80,7 @@ TEST_P(DeviceRender, MatchesTheCpuReference) {
   LitScene lit;
   ASSERT_NO_FATAL_FAILURE(Load(GetParam(), aspect, lit));
   SnapshotBuilder builder;
-  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper})
+  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered})
     for (uint32_t spp : {1u, 4u}) {
       SCOPED_TRACE(std::string(GetParam()) + ", " + BvhModeName(mode) + ", spp " + std::to_string(spp));
       const SceneSnapshot snap = builder.Build(lit.scene, mode);
@@ -141,7 +141,7 @@ TEST(DeviceRenderEdges, EmptySceneIsTheWorldColourEverywhere) {
   Scene scene;
   scene.SetWorldColor({0.25f, 0.5f, 0.125f});
   SnapshotBuilder builder;
-  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper}) {
+  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered}) {
     const SceneSnapshot snap = builder.Build(scene, mode);
     RenderSettings s;
     s.width = 17;

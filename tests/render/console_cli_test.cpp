@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -36,8 +37,9 @@ std::string Slurp(const std::string& path) {
 
 // Runs the console with `args` (already shell-quoted where needed).
 Result RunConsole(const std::string& args, const std::string& envPrefix = "") {
+  // ctest runs test processes in parallel: the pid keeps their folders apart.
   static int counter = 0;
-  std::string dir = test::TempDir("cli_" + std::to_string(++counter));
+  std::string dir = test::TempDir("cli_" + std::to_string(getpid()) + "_" + std::to_string(++counter));
   std::string cmd = envPrefix + " '" RG_CONSOLE_PATH "' " + args + " >'" + dir + "/out' 2>'" + dir + "/err' </dev/null";
   int status = std::system(cmd.c_str());
   Result r;

@@ -182,17 +182,24 @@ TEST(RenderReference, WhittedSpheres) {
   ExpectMatchesReference(RenderCase(*renderer, scene, c), c.name);
 }
 
-// The 2016 mode traces the same hits, so it renders the same image.
-TEST(RenderReference, PaperModeRendersTheSameImage) {
+// Every mode traces the same hits, so it renders the same image.
+TEST(RenderReference, EveryModeRendersTheSameImage) {
   RG_REQUIRE_RENDERER(renderer);
-  Case c{"teapot", "teapot/teapot.obj", std::nullopt, {}};
-  Scene a, b;
-  LoadObj(test::BundledScene(c.obj), a);
-  LoadObj(test::BundledScene(c.obj), b);
-  Frame sah = RenderCase(*renderer, a, c, BvhMode::Sah);
-  Frame paper = RenderCase(*renderer, b, c, BvhMode::Paper);
-  test::ImageDiff diff = test::CompareImages(sah, paper, 1.0 / 255.0);
-  EXPECT_EQ(diff.maxAbs, 0.0) << "rmse " << diff.rmse << ", pixels over one step " << diff.fractionOver;
+  for (const char* obj : {"teapot/teapot.obj", "cornell_box/cornell_box.obj"}) {
+    Case c{"same", obj, MakeCamera({278.0f, 273.0f, -800.0f}, {278.0f, 273.0f, 0.0f}, 39.0f), {}, 96, 72};
+    if (std::string(obj) == "teapot/teapot.obj") c.camera.reset();
+    Scene a;
+    LoadObj(test::BundledScene(c.obj), a);
+    const Frame sah = RenderCase(*renderer, a, c, BvhMode::Sah);
+    for (BvhMode mode : {BvhMode::Paper, BvhMode::Ordered}) {
+      Scene b;
+      LoadObj(test::BundledScene(c.obj), b);
+      const Frame other = RenderCase(*renderer, b, c, mode);
+      test::ImageDiff diff = test::CompareImages(sah, other, 1.0 / 255.0);
+      EXPECT_EQ(diff.maxAbs, 0.0) << obj << ", " << BvhModeName(mode) << ": rmse " << diff.rmse
+                                  << ", pixels over one step " << diff.fractionOver;
+    }
+  }
 }
 
 }  // namespace

@@ -7,11 +7,13 @@ HostViews MakeViews(const SceneSnapshot& s) {
   HostViews v{};
   v.scene.top = s.topNodes.data();
   v.scene.bottom = s.bottomNodes.data();
+  v.scene.top2 = s.topPairs.data();
+  v.scene.bottom2 = s.bottomPairs.data();
   v.scene.tris = s.triangles.data();
   v.scene.meshes = s.meshes.data();
   v.scene.instances = s.instances.data();
-  v.scene.top_count = static_cast<rg_uint>(s.topNodes.size());
-  v.scene.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : RG_BVH_SAH;
+  v.scene.top_count = static_cast<rg_uint>(s.mode == BvhMode::Ordered ? s.topPairs.size() : s.topNodes.size());
+  v.scene.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : (s.mode == BvhMode::Ordered ? RG_BVH_ORDERED : RG_BVH_SAH);
   v.shade.faces = s.faces.data();
   v.shade.normals = s.normals.data();
   v.shade.materials = s.materials.data();

@@ -224,8 +224,8 @@ void CheckBottomLevel(const BottomLevel& level, const MeshData& mesh, uint32_t f
     EXPECT_TRUE((Vec3{t.ax, t.ay, t.az} == mesh.vertices[src.v[0]]));
     EXPECT_TRUE((Vec3{t.bx, t.by, t.bz} == mesh.vertices[src.v[1]]));
     EXPECT_TRUE((Vec3{t.cx, t.cy, t.cz} == mesh.vertices[src.v[2]]));
+    EXPECT_EQ(t.instance, 0u);
     EXPECT_EQ(t.pad0, 0u);
-    EXPECT_EQ(t.pad1, 0u);
   }
   for (int s : seenId) EXPECT_LE(s, 1);
   EXPECT_EQ(level.triangles.size() + level.skippedDegenerate + level.skippedNonFinite, mesh.triangles.size());

@@ -12,11 +12,13 @@ namespace rg {
 enum class BvhMode {
   Paper,  ///< the 2016 method: object leaves, median split on X/Y alternately, stackless
   Sah,    ///< binned-SAH bottom level per mesh, SAH top level over instances, stackless
+  Ordered,  ///< the same SAH trees as two-child nodes, walked nearest child first with a short stack;
+            ///< singly used, untransformed meshes share one bottom level
 };
 
-/// "paper" or "sah".
+/// "paper", "sah" or "ordered".
 const char* BvhModeName(BvhMode mode);
-/// Parses "paper" / "sah"; throws rg::Error naming the value otherwise.
+/// Parses "paper" / "sah" / "ordered"; throws rg::Error naming the value otherwise.
 BvhMode ParseBvhMode(const std::string& name);
 
 /// AOV bits for RenderSettings::aovs.

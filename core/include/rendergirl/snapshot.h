@@ -35,10 +35,12 @@ struct BvhStats {
 struct SceneSnapshot {
   BvhMode mode = BvhMode::Sah;
   std::vector<RgBvhNode> topNodes;
-  std::vector<RgBvhNode> bottomNodes;  ///< empty in paper mode
+  std::vector<RgBvhNode> bottomNodes;  ///< empty in paper and ordered modes
+  std::vector<RgBvhPair> topPairs;     ///< ordered mode only
+  std::vector<RgBvhPair> bottomPairs;  ///< ordered mode only; RgMesh node ranges index these
   std::vector<RgTriangle> triangles;   ///< grouped per mesh, in leaf order
   std::vector<RgMesh> meshes;
-  std::vector<RgInstance> instances;
+  std::vector<RgInstance> instances;   ///< the scene's, then in ordered mode the merged group's (if any)
   std::vector<RgFace> faces;           ///< load order
   std::vector<float> normals;          ///< 4 floats per normal; empty when the scene has none
   std::vector<RgMaterial> materials;

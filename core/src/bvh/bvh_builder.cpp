@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <optional>
 #include <array>
 #include <bit>
 #include <cmath>
@@ -553,7 +554,14 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
         case Policy::Sah: {
           const Binner binner(task.centroids);
           SahSplit split;
-          if (coincident || !binner.Any()) {
+          if (task.depth >= kMaxSahDepth) {
+            // Below this depth splits halve the range, so no tree is deeper than
+            // kMaxSahDepth + log2(count), which the ordered traversal's stack holds.
+            if (count <= options.maxLeaf)
+              leaf = true;
+            else
+              mid = coincident ? task.begin + count / 2 : MedianSplit(prims, task.begin, task.end, widest);
+          } else if (coincident || !binner.Any()) {
             // Identical centroids gain nothing from splitting; only leaf size forces it.
             if (count <= (coincident ? options.coincidentLeaf : options.maxLeaf))
               leaf = true;
@@ -785,6 +793,68 @@ double SahCost(std::span<const RgBvhNode> nodes, bool topLevel) {
       cost += weight * kIntersectionCost * (topLevel ? 1.0 : static_cast<double>(LeafCount(n.payload)));
   }
   return cost;
+}
+
+std::vector<RgBvhPair> ToPairs(std::span<const RgBvhNode> nodes, bool topLevel) {
+  std::vector<RgBvhPair> pairs;
+  if (nodes.empty()) return pairs;
+  // Pre-order: inner node i has its left child at i + 1 and its right child
+  // where the left subtree escapes to. Inner nodes are numbered in order.
+  std::vector<int32_t> pairIndex(nodes.size(), -1);
+  int32_t innerCount = 0;
+  for (size_t i = 0; i < nodes.size(); ++i)
+    if (nodes[i].payload == RG_INNER_NODE) pairIndex[i] = innerCount++;
+  auto link = [&](size_t child, int32_t& out, uint32_t& count) {
+    const RgBvhNode& n = nodes[child];
+    if (n.payload == RG_INNER_NODE) {
+      out = pairIndex[child];
+      count = 0;
+    } else if (topLevel) {
+      out = ~n.payload;
+      count = 1;
+    } else {
+      out = ~static_cast<int32_t>(LeafFirst(n.payload));
+      count = LeafCount(n.payload);
+    }
+  };
+  auto setBox = [](const RgBvhNode& n, float* lo, float* hi) {
+    lo[0] = n.lo_x; lo[1] = n.lo_y; lo[2] = n.lo_z;
+    hi[0] = n.hi_x; hi[1] = n.hi_y; hi[2] = n.hi_z;
+  };
+  auto makePair = [&](size_t left, std::optional<size_t> right) {
+    RgBvhPair p{};
+    float lo[3], hi[3];
+    setBox(nodes[left], lo, hi);
+    p.l_lo_x = lo[0]; p.l_lo_y = lo[1]; p.l_lo_z = lo[2];
+    p.l_hi_x = hi[0]; p.l_hi_y = hi[1]; p.l_hi_z = hi[2];
+    link(left, p.left, p.left_count);
+    if (right) {
+      setBox(nodes[*right], lo, hi);
+      p.r_lo_x = lo[0]; p.r_lo_y = lo[1]; p.r_lo_z = lo[2];
+      p.r_hi_x = hi[0]; p.r_hi_y = hi[1]; p.r_hi_z = hi[2];
+      link(*right, p.right, p.right_count);
+    } else {
+      // An empty box no ray enters, and a leaf of nothing.
+      const float inf = std::numeric_limits<float>::infinity();
+      p.r_lo_x = p.r_lo_y = p.r_lo_z = inf;
+      p.r_hi_x = p.r_hi_y = p.r_hi_z = -inf;
+      p.right = ~0;
+      p.right_count = 0;
+    }
+    return p;
+  };
+  if (innerCount == 0) {
+    pairs.push_back(makePair(0, std::nullopt));
+    return pairs;
+  }
+  pairs.reserve(static_cast<size_t>(innerCount));
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    if (nodes[i].payload != RG_INNER_NODE) continue;
+    const size_t left = i + 1;
+    const size_t right = static_cast<size_t>(nodes[left].escape);
+    pairs.push_back(makePair(left, right));
+  }
+  return pairs;
 }
 
 }  // namespace rg::bvh

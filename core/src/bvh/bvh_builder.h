@@ -22,6 +22,11 @@ inline constexpr int kSahBins = 16;
 /// Largest leaf of the SAH bottom level (also bounded by RG_LEAF_MAX_TRIS).
 inline constexpr uint32_t kMaxLeafTriangles = 4;
 
+/// SAH splits stop at this depth; deeper nodes halve their range, which bounds
+/// every tree's depth by kMaxSahDepth + 27 < RG_STACK_SIZE (2^27 triangles a mesh).
+inline constexpr uint32_t kMaxSahDepth = 32;
+static_assert(kMaxSahDepth + 28 <= RG_STACK_SIZE, "ordered traversal stack too small");
+
 /// How a bottom level chooses its splits.
 enum class BlasSplit {
   Sah,     ///< binned SAH over triangle centroids (the `sah` mode)
@@ -71,6 +76,13 @@ TopLevel BuildTopLevelPaper(std::span<const Bounds> instanceBounds);
 /// plus over leaves of A(n)/A(root) * kIntersectionCost * count, where count is
 /// the triangle count of a bottom-level leaf, or 1 for a top-level leaf (topLevel).
 double SahCost(std::span<const RgBvhNode> nodes, bool topLevel);
+
+/// The ordered layout of a flattened tree: one RgBvhPair per inner node, in
+/// the same pre-order (so node 0 is the root), holding both children's boxes.
+/// A tree that is a single leaf becomes one pair with an absent right child.
+/// Bottom-level leaves keep their triangle ranges; top-level leaves (topLevel)
+/// become single-instance leaves.
+std::vector<RgBvhPair> ToPairs(std::span<const RgBvhNode> nodes, bool topLevel);
 
 /// Leaf payload helpers for bottom levels.
 inline int32_t EncodeLeaf(uint32_t first, uint32_t count) {

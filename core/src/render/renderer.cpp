@@ -50,6 +50,8 @@ uint64_t SnapshotKey(const SceneSnapshot& s) {
   uint64_t h = 1469598103934665603ull ^ static_cast<uint64_t>(s.mode);
   h = HashVector(s.topNodes, h);
   h = HashVector(s.bottomNodes, h);
+  h = HashVector(s.topPairs, h);
+  h = HashVector(s.bottomPairs, h);
   h = HashVector(s.triangles, h);
   h = HashVector(s.meshes, h);
   h = HashVector(s.instances, h);
@@ -134,8 +136,10 @@ struct Renderer::Impl {
     }
     scene = SceneBuffers{};
     SceneBuffers b;
-    b.top = Upload(s.topNodes);
-    b.bottom = Upload(s.bottomNodes);
+    const bool ordered = s.mode == BvhMode::Ordered;
+    // The ordered layout travels in the same kernel arguments as the escape arrays.
+    b.top = ordered ? Upload(s.topPairs) : Upload(s.topNodes);
+    b.bottom = ordered ? Upload(s.bottomPairs) : Upload(s.bottomNodes);
     b.tris = Upload(s.triangles);
     b.meshes = Upload(s.meshes);
     b.instances = Upload(s.instances);
@@ -143,11 +147,11 @@ struct Renderer::Impl {
     b.normals = Upload(s.normals);
     b.materials = Upload(s.materials);
     b.lights = Upload(s.lights);
-    b.topCount = static_cast<uint32_t>(s.topNodes.size());
+    b.topCount = static_cast<uint32_t>(ordered ? s.topPairs.size() : s.topNodes.size());
     b.lightCount = static_cast<uint32_t>(s.lights.size());
     b.instanceCount = static_cast<uint32_t>(s.instances.size());
     b.hasNormals = s.normals.empty() ? 0u : 1u;
-    b.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : RG_BVH_SAH;
+    b.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : (ordered ? RG_BVH_ORDERED : RG_BVH_SAH);
     b.world = s.world;
     b.key = key;
     b.bytes = bytes;

@@ -51,7 +51,8 @@ uint64_t SceneSnapshot::SceneBytes() const {
 }
 
 uint64_t SceneSnapshot::BvhBytes() const {
-  return (topNodes.size() + bottomNodes.size()) * sizeof(RgBvhNode);
+  return (topNodes.size() + bottomNodes.size()) * sizeof(RgBvhNode) +
+         (topPairs.size() + bottomPairs.size()) * sizeof(RgBvhPair);
 }
 
 SnapshotBuilder::SnapshotBuilder() = default;
@@ -76,19 +77,23 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   stats.mode = mode;
 
   const std::vector<Mesh>& meshes = scene.Meshes();
+  const std::vector<Instance>& instances = scene.Instances();
   const std::span<const Vec3> vertices = scene.Vertices();
   const std::span<const Triangle> allTriangles = scene.Triangles();
+  const bool ordered = mode == BvhMode::Ordered;
+  // The ordered mode walks the very trees of the sah mode, so they share cached levels.
+  const BvhMode levelMode = ordered ? BvhMode::Sah : mode;
   std::vector<const bvh::BottomLevel*> levels;
   levels.reserve(meshes.size());
   for (uint32_t m = 0; m < meshes.size(); ++m) {
     const Mesh& mesh = meshes[m];
-    std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, static_cast<int>(mode)}];
+    std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, static_cast<int>(levelMode)}];
     if (!cached || cached->version != mesh.version) {
       const auto start = Clock::now();
       const auto tris = allTriangles.subspan(mesh.firstTriangle, mesh.triangleCount);
       auto entry = std::make_shared<CachedMesh>();
       entry->version = mesh.version;
-      entry->level = mode == BvhMode::Sah
+      entry->level = levelMode == BvhMode::Sah
                          ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, bvh::BlasSplit::Sah)
                          : bvh::GatherTriangles(vertices, tris, mesh.firstTriangle);
       cached = std::move(entry);
@@ -97,20 +102,88 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
     }
     levels.push_back(&cached->level);
   }
+  for (size_t i = 0; i < instances.size(); ++i)
+    if (instances[i].mesh >= levels.size())
+      throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
+                              instances[i].name, instances[i].mesh, levels.size()));
 
-  uint64_t keptTriangles = 0, bottomNodes = 0;
-  for (const bvh::BottomLevel* level : levels) {
-    keptTriangles += level->triangles.size();
-    bottomNodes += level->nodes.size();
+  // Ordered mode: untransformed instances of meshes drawn once (the objects of
+  // an OBJ file) share one bottom level, so rays are not sorted through a top
+  // level of overlapping object boxes. Each triangle keeps its own instance.
+  std::vector<uint32_t> merged;
+  std::vector<char> meshMerged(meshes.size(), 0);
+  const bvh::BottomLevel* mergedLevel = nullptr;
+  if (ordered) {
+    std::vector<uint32_t> uses(meshes.size(), 0);
+    for (const Instance& inst : instances) ++uses[inst.mesh];
+    for (uint32_t i = 0; i < instances.size(); ++i)
+      if (instances[i].transform.IsIdentity() && uses[instances[i].mesh] == 1) merged.push_back(i);
+    if (merged.size() < 2) merged.clear();
   }
-  snap.meshes.reserve(levels.size());
+  if (!merged.empty()) {
+    uint64_t key = 1469598103934665603ull;
+    for (uint32_t i : merged) {
+      for (uint64_t v : {static_cast<uint64_t>(i), static_cast<uint64_t>(instances[i].mesh),
+                         meshes[instances[i].mesh].version})
+        key = (key ^ v) * 1099511628211ull;
+    }
+    std::shared_ptr<CachedMesh>& cached =
+        m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), static_cast<int>(mode)}];
+    if (!cached || cached->version != key) {
+      const auto start = Clock::now();
+      std::vector<Triangle> tris;
+      std::vector<uint32_t> globalId, owner;
+      for (uint32_t i : merged) {
+        const Mesh& mesh = meshes[instances[i].mesh];
+        for (uint32_t k = 0; k < mesh.triangleCount; ++k) {
+          tris.push_back(allTriangles[mesh.firstTriangle + k]);
+          globalId.push_back(mesh.firstTriangle + k);
+          owner.push_back(i);
+        }
+      }
+      auto entry = std::make_shared<CachedMesh>();
+      entry->version = key;
+      entry->level = bvh::BuildBottomLevel(vertices, tris, 0, bvh::BlasSplit::Sah);
+      for (RgTriangle& t : entry->level.triangles) {
+        const uint32_t local = t.id;
+        t.id = globalId[local];
+        t.instance = owner[local];
+      }
+      cached = std::move(entry);
+      ++stats.meshesRebuilt;
+      building += Clock::now() - start;
+    }
+    mergedLevel = &cached->level;
+    for (uint32_t i : merged) meshMerged[instances[i].mesh] = 1;
+  }
+
+  // The levels the snapshot holds: every mesh's (an empty range for merged
+  // ones, so mesh indices stay those of the scene), then the merged one.
+  std::vector<const bvh::BottomLevel*> used;
+  for (uint32_t m = 0; m < levels.size(); ++m) used.push_back(meshMerged[m] ? nullptr : levels[m]);
+  if (mergedLevel) used.push_back(mergedLevel);
+  uint64_t keptTriangles = 0;
+  for (const bvh::BottomLevel* level : used)
+    if (level) keptTriangles += level->triangles.size();
+  snap.meshes.reserve(used.size());
   snap.triangles.reserve(keptTriangles);
-  snap.bottomNodes.reserve(bottomNodes);
-  for (const bvh::BottomLevel* level : levels) {
-    const RgMesh rgMesh{static_cast<rg_uint>(snap.bottomNodes.size()), static_cast<rg_uint>(level->nodes.size()),
-                        static_cast<rg_uint>(snap.triangles.size()), static_cast<rg_uint>(level->triangles.size())};
+  for (const bvh::BottomLevel* level : used) {
+    if (!level) {
+      snap.meshes.push_back(RgMesh{0, 0, 0, 0});
+      continue;
+    }
+    RgMesh rgMesh{0, 0, static_cast<rg_uint>(snap.triangles.size()), static_cast<rg_uint>(level->triangles.size())};
+    if (ordered) {
+      std::vector<RgBvhPair> pairs = bvh::ToPairs(level->nodes, false);
+      rgMesh.node_offset = static_cast<rg_uint>(snap.bottomPairs.size());
+      rgMesh.node_count = static_cast<rg_uint>(pairs.size());
+      snap.bottomPairs.insert(snap.bottomPairs.end(), pairs.begin(), pairs.end());
+    } else {
+      rgMesh.node_offset = static_cast<rg_uint>(snap.bottomNodes.size());
+      rgMesh.node_count = static_cast<rg_uint>(level->nodes.size());
+      snap.bottomNodes.insert(snap.bottomNodes.end(), level->nodes.begin(), level->nodes.end());
+    }
     snap.meshes.push_back(rgMesh);
-    snap.bottomNodes.insert(snap.bottomNodes.end(), level->nodes.begin(), level->nodes.end());
     snap.triangles.insert(snap.triangles.end(), level->triangles.begin(), level->triangles.end());
     stats.leaves += level->leaves;
     stats.maxDepth = std::max(stats.maxDepth, level->maxDepth);
@@ -121,9 +194,8 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
           level->sahCost * static_cast<double>(level->triangles.size()) / static_cast<double>(keptTriangles);
   }
 
-  const std::vector<Instance>& instances = scene.Instances();
-  std::vector<Bounds> instanceBounds(instances.size());
-  snap.instances.reserve(instances.size());
+  std::vector<Bounds> instanceBounds(instances.size() + (mergedLevel ? 1 : 0));
+  snap.instances.reserve(instanceBounds.size());
   for (size_t i = 0; i < instances.size(); ++i) {
     const Instance& inst = instances[i];
     Mat4 inverse;
@@ -135,21 +207,31 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
     rgInst.mesh = inst.mesh;
     rgInst.flags = inst.transform.IsIdentity() ? RG_INSTANCE_IDENTITY : 0u;
     snap.instances.push_back(rgInst);
-    if (inst.mesh >= levels.size())
-      throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i, inst.name,
-                              inst.mesh, levels.size()));
     const bvh::BottomLevel& level = *levels[inst.mesh];
-    if (!level.triangles.empty()) instanceBounds[i] = TransformBounds(level.bounds, inst.transform);
+    // Merged instances are reached through the merged one; they stay for shading.
+    if (!meshMerged[inst.mesh] && !level.triangles.empty())
+      instanceBounds[i] = TransformBounds(level.bounds, inst.transform);
+  }
+  if (mergedLevel) {
+    RgInstance group{};
+    const Mat4 identity;
+    std::copy(identity.m.begin(), identity.m.begin() + 12, group.w2o);
+    std::copy(identity.m.begin(), identity.m.begin() + 12, group.o2w);
+    group.mesh = static_cast<rg_uint>(meshes.size());
+    group.flags = RG_INSTANCE_IDENTITY | RG_INSTANCE_MERGED;
+    snap.instances.push_back(group);
+    if (!mergedLevel->triangles.empty()) instanceBounds.back() = mergedLevel->bounds;
   }
   const auto topStart = Clock::now();
   bvh::TopLevel top =
-      mode == BvhMode::Sah ? bvh::BuildTopLevelSah(instanceBounds) : bvh::BuildTopLevelPaper(instanceBounds);
+      mode == BvhMode::Paper ? bvh::BuildTopLevelPaper(instanceBounds) : bvh::BuildTopLevelSah(instanceBounds);
+  if (ordered) snap.topPairs = bvh::ToPairs(top.nodes, true);
   building += Clock::now() - topStart;
   stats.buildMs = std::chrono::duration<double, std::milli>(building).count();
-  snap.topNodes = std::move(top.nodes);
+  if (!ordered) snap.topNodes = std::move(top.nodes);
 
-  stats.topNodes = snap.topNodes.size();
-  stats.bottomNodes = snap.bottomNodes.size();
+  stats.topNodes = ordered ? snap.topPairs.size() : snap.topNodes.size();
+  stats.bottomNodes = ordered ? snap.bottomPairs.size() : snap.bottomNodes.size();
   stats.triangles = snap.triangles.size();
   stats.topSahCost = top.sahCost;
   if (mode == BvhMode::Paper) {
