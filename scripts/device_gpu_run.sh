@@ -48,13 +48,22 @@ if [ "$what" = bench ] || [ "$what" = all ]; then
       "$rg" bench "$root/scenes/$s" --width 1920 --height 1080 --bvh "$bvh" --device gpu --repeat 5 --trace-only >>"$rows" 2>>"$out/bench.err"
     done
   done
+  # tinybvh's first speed-test camera (its Sponza is ours scaled by 0.1): eye, view, 43.6 degree fov, aspect 1.25.
+  tcam="--camera-pos -152.4,215,25.4 --camera-target -69.8,171.2,-10.2 --fov 43.6"
+  for bvh in ordered sah; do
+    "$rg" bench "$sponza" $tcam --width 1600 --height 1280 --bvh "$bvh" --device gpu --repeat 9 --trace-only >>"$rows" 2>>"$out/bench.err"
+  done
   # The same trace-only figure on the machine's CPU through PoCL, for scale.
   "$rg" bench "$sponza" $cam --width 1920 --height 1080 --bvh ordered --device cpu --repeat 3 --trace-only >>"$rows" 2>>"$out/bench.err"
   python3 - "$rows" <<'PY'
 import json, sys
 for line in open(sys.argv[1]):
     r = json.loads(line)
-    print(f"{r['scene'].split('/')[-1]:22s} {r['bvh']:5s} {r['width']}x{r['height']} trace_only={r['trace_only']} "
+    print(f"{r['device'][:12]:12s} {r['scene'].split('/')[-1]:22s} {r['bvh']:5s} {r['width']}x{r['height']} trace_only={r['trace_only']} "
           f"kernel {r['kernel_ms_median']:.2f} ms  {r['primary_rays_per_s']/1e6:.0f} Mrays/s primary  {r['rays_per_s']/1e6:.0f} Mrays/s all")
 PY
+fi
+
+if [ "$what" = peer ] || [ "$what" = all ]; then
+  bash "$root/scripts/peer_tinybvh.sh" "$root/../shared/scenes/crytek_sponza/sponza.obj" "$out" 2>&1 | grep -E "MRays|BVH_GPU|CWBVH|gpu4|Loading|converted|failed|Validation" | head -20
 fi
