@@ -1,0 +1,40 @@
+# SPDX-License-Identifier: LGPL-3.0-or-later
+# rg_bench (the experiments behind docs/bench) and the tests of the harness.
+# Included from the top level with add_subdirectory(bench); it uses no
+# PROJECT_* paths, so it also works from a wrapper project.
+find_package(embree 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Python3 COMPONENTS Interpreter)
+
+get_filename_component(RG_BENCH_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
+
+add_executable(rg_bench
+  rg_bench.cpp bench_common.cpp embree_scene.cpp procedural.cpp
+  accuracy.cpp embree_compare.cpp paper.cpp scale.cpp rmse.cpp)
+# The shared kernel headers (camera rays, surface, robust offsets) run on the
+# host here exactly as in the kernels; the top level's -ffp-contract=off makes
+# them round alike.
+target_include_directories(rg_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${RG_BENCH_ROOT}/kernels)
+target_compile_definitions(rg_bench PRIVATE RG_SOURCE_DIR="${RG_BENCH_ROOT}")
+target_link_libraries(rg_bench PRIVATE rendergirl_core embree CLI11::CLI11 fmt::fmt)
+
+if(TARGET rendergirl AND Python3_Interpreter_FOUND)
+  # One driver script runs each case's commands in order and fails on the
+  # first non-zero exit (ctest runs a single command per test).
+  function(rg_bench_test name case)
+    add_test(NAME bench.${name}
+      COMMAND ${CMAKE_COMMAND}
+        -DCASE=${case}
+        -DPYTHON=${Python3_EXECUTABLE}
+        -DRENDERGIRL=$<TARGET_FILE:rendergirl>
+        -DRG_BENCH=$<TARGET_FILE:rg_bench>
+        -DSOURCE_DIR=${RG_BENCH_ROOT}
+        -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/test_${case}
+        -P ${CMAKE_CURRENT_SOURCE_DIR}/harness_test.cmake)
+    set_tests_properties(bench.${name} PROPERTIES LABELS bench TIMEOUT 120)
+  endfunction()
+  rg_bench_test(HarnessSmoke smoke)
+  rg_bench_test(RmseOfIdenticalRendersIsZero rmse)
+  rg_bench_test(AccuracyCornellBoxNoFalseMisses accuracy)
+endif()
