@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libtinyobjloader-dev libpng-dev libopenexr-dev libcli11-dev libfmt-dev
-  libgtest-dev libgmock-dev libembree-dev
+  libgtest-dev libgmock-dev libembree-dev python3
 )
 
 missing=()
