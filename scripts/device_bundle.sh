@@ -28,4 +28,11 @@ for s in crytek_sponza/sponza.obj crytek_sponza/sponza.mtl conference/conference
     gzip -c "$shared/$s" >"$out/scenes/$s.gz"
   fi
 done
+# The peer for the side-by-side GPU figure, from a local clone named by
+# TINYBVH_GIT (its sources only; nothing of it enters the repository).
+if [ -n "${TINYBVH_GIT:-}" ]; then
+  mkdir -p "$out/peer"
+  git --git-dir="$TINYBVH_GIT" archive --format=tar HEAD tiny_bvh.h tiny_ocl.h tiny_bvh_speedtest.cpp traverse.cl \
+    tools.cl traverse_bvh2.cl traverse_bvh4.cl traverse_cwbvh.cl traverse_tlas.cl | gzip >"$out/peer/tinybvh_src.tar.gz"
+fi
 du -sh "$out"
