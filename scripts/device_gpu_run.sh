@@ -67,3 +67,12 @@ fi
 if [ "$what" = peer ] || [ "$what" = all ]; then
   bash "$root/scripts/peer_tinybvh.sh" "$root/../shared/scenes/crytek_sponza/sponza.obj" "$out" 2>&1 | grep -E "MRays|BVH_GPU|CWBVH|gpu4|Loading|converted|failed|Validation" | head -20
 fi
+
+if [ "$what" = paper ] || [ "$what" = all ]; then
+  cp -r "$root/scenes/stanford_bunny" "$shared/" 2>/dev/null
+  for type in interior grid single floor; do
+    timeout 150 "$d/bin/rg_bench" paper --type "$type" --sizes 256,512,1024,2048 --bvh paper,sah,ordered --device gpu \
+      --repeat 3 --scenes-dir "$shared" --max-paper-work 1e11 --out "$out/paper_gpu.jsonl" >/dev/null 2>>"$out/paper.err"
+    echo "paper $type: rc=$?"
+  done
+fi
