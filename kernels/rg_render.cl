@@ -32,12 +32,24 @@
   shade.has_normals = (has_normals);                                                                   \
   shade.world = (float3)((p).world_r, (p).world_g, (p).world_b)
 
+/* One-dimensional launches in 8 x 8 pixel tiles: work-groups of 64 adjacent
+ * pixels keep neighbouring rays together (coherent on GPUs), and PoCL
+ * vectorises one-dimensional work-groups better than two-dimensional ones. */
+#define RG_TILE 8u
+
+inline int rg_tile_pixel(uint gid, uint width, uint rows, uint *x, uint *row) {
+  uint tiles_x = (width + RG_TILE - 1u) / RG_TILE;
+  uint tile = gid / (RG_TILE * RG_TILE), lane = gid % (RG_TILE * RG_TILE);
+  *x = (tile % tiles_x) * RG_TILE + lane % RG_TILE;
+  *row = (tile / tiles_x) * RG_TILE + lane / RG_TILE;
+  return *x < width && *row < rows;
+}
+
 /* Adds sample p.sample of every pixel in rows [p.y0, p.y0 + p.rows) to accum. */
 __kernel void rg_render_pass(RgRenderParams p, RG_SCENE_ARGS, RG_SHADE_ARGS, uint has_normals,
                              __global float4 *accum, __global uint *counters) {
-  uint x = get_global_id(0);
-  uint row = get_global_id(1);
-  if (x >= p.camera.width || row >= p.rows) return;
+  uint x, row;
+  if (!rg_tile_pixel(get_global_id(0), p.camera.width, p.rows, &x, &row)) return;
   uint y = p.y0 + row;
   RG_SCENE_VIEW(p);
   RG_SHADE_VIEW(p, has_normals);
@@ -55,9 +67,8 @@ __kernel void rg_render_pass(RgRenderParams p, RG_SCENE_ARGS, RG_SHADE_ARGS, uin
 /* AOVs of rows [p.y0, p.y0 + p.rows). */
 __kernel void rg_aov(RgRenderParams p, RG_SCENE_ARGS, RG_SHADE_ARGS, uint has_normals, __global float *depth,
                      __global float4 *normal, __global uint *object, __global uint *triangle) {
-  uint x = get_global_id(0);
-  uint row = get_global_id(1);
-  if (x >= p.camera.width || row >= p.rows) return;
+  uint x, row;
+  if (!rg_tile_pixel(get_global_id(0), p.camera.width, p.rows, &x, &row)) return;
   uint y = p.y0 + row;
   RG_SCENE_VIEW(p);
   RG_SHADE_VIEW(p, has_normals);
@@ -72,9 +83,8 @@ __kernel void rg_aov(RgRenderParams p, RG_SCENE_ARGS, RG_SHADE_ARGS, uint has_no
 
 /* Closest-hit primary rays of the whole image, no shading (benchmarks). */
 __kernel void rg_trace_camera(RgRenderParams p, RG_SCENE_ARGS, __global RgHit *hits) {
-  uint x = get_global_id(0);
-  uint y = get_global_id(1);
-  if (x >= p.camera.width || y >= p.camera.height) return;
+  uint x, y;
+  if (!rg_tile_pixel(get_global_id(0), p.camera.width, p.camera.height, &x, &y)) return;
   RG_SCENE_VIEW(p);
   float3 org = (float3)(p.camera.px, p.camera.py, p.camera.pz);
   float3 dir = rg_camera_direction(&p.camera, (float)x + 0.5f, (float)y + 0.5f);

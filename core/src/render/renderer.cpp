@@ -27,7 +27,7 @@ double MsSince(Clock::time_point start) {
 // Launches are sized to take about this long, so progress is smooth, a cancel
 // lands within ~100 ms and no launch comes near a GPU watchdog.
 constexpr double kTargetLaunchMs = 40.0;
-constexpr size_t kLocalX = 16, kLocalY = 8;
+constexpr size_t kTile = 8;  // RG_TILE of kernels/rg_render.cl
 
 size_t RoundUp(size_t v, size_t m) { return (v + m - 1) / m * m; }
 
@@ -204,12 +204,14 @@ struct Renderer::Impl {
     return i;
   }
 
-  // Enqueues a 2D launch over width x rows, waits, returns the profiled kernel ms.
-  double Launch2D(cl_kernel k, uint32_t width, uint32_t rows) {
-    size_t global[2] = {RoundUp(width, kLocalX), RoundUp(rows, kLocalY)};
-    size_t local[2] = {kLocalX, kLocalY};
+  // Enqueues a launch over width x rows pixels in 8 x 8 tiles (see rg_tile_pixel
+  // in kernels/rg_render.cl), waits, returns the profiled kernel ms.
+  double LaunchPixels(cl_kernel k, uint32_t width, uint32_t rows) {
+    const size_t tiles = RoundUp(width, kTile) / kTile * (RoundUp(rows, kTile) / kTile);
+    size_t global = tiles * kTile * kTile;
+    size_t local = kTile * kTile;
     cl_event raw = nullptr;
-    cl::Check(clEnqueueNDRangeKernel(queue.Get(), k, 2, nullptr, global, local, 0, nullptr, &raw),
+    cl::Check(clEnqueueNDRangeKernel(queue.Get(), k, 1, nullptr, &global, &local, 0, nullptr, &raw),
               "clEnqueueNDRangeKernel");
     cl::Event ev(raw);
     cl::Check(clWaitForEvents(1, &raw), "clWaitForEvents");
@@ -361,7 +363,7 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
     params.rows = n;
     d.SetArg(k, 0, params);
     auto t0 = Clock::now();
-    double kms = d.Launch2D(k, w, n);
+    double kms = d.LaunchPixels(k, w, n);
     d.stats.kernelMs += kms;
     d.stats.launches++;
     nextRows(MsSince(t0), n);
@@ -484,8 +486,8 @@ std::vector<double> Renderer::TimeTraceOnly(const SceneSnapshot& snapshot, const
   cl_mem hb = hitBuf.Get();
   d.SetArg(k, arg, hb);
   std::vector<double> ms;
-  d.Launch2D(k, settings.width, settings.height);  // warm-up
-  for (uint32_t i = 0; i < repeat; ++i) ms.push_back(d.Launch2D(k, settings.width, settings.height));
+  d.LaunchPixels(k, settings.width, settings.height);  // warm-up
+  for (uint32_t i = 0; i < repeat; ++i) ms.push_back(d.LaunchPixels(k, settings.width, settings.height));
   return ms;
 }
 
