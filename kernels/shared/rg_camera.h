@@ -34,8 +34,22 @@ RG_INLINE rg_uint rg_hash(rg_uint v) {
 /* Uniform float in [0, 1) from the top 24 bits. */
 RG_INLINE float rg_hash_unit(rg_uint v) { return (float)(rg_hash(v) >> 8) * (1.0f / 16777216.0f); }
 
-/* Stratified position of `sample` of `spp` inside pixel (x, y): a grid of
- * ceil(sqrt(spp)) columns, jittered per cell. One sample is the pixel centre. */
+/* Bits of v in reverse order: the base-2 radical inverse, as an integer. */
+RG_INLINE rg_uint rg_reverse_bits(rg_uint v) {
+  v = ((v >> 1) & 0x55555555u) | ((v & 0x55555555u) << 1);
+  v = ((v >> 2) & 0x33333333u) | ((v & 0x33333333u) << 2);
+  v = ((v >> 4) & 0x0F0F0F0Fu) | ((v & 0x0F0F0F0Fu) << 4);
+  v = ((v >> 8) & 0x00FF00FFu) | ((v & 0x00FF00FFu) << 8);
+  return (v >> 16) | (v << 16);
+}
+
+/* x + shift wrapped into [0, 1). */
+RG_INLINE float rg_wrap_unit(float x) { return x >= 1.0f ? x - 1.0f : x; }
+
+/* Position of `sample` of `spp` inside pixel (x, y): the Hammersley set of spp
+ * points (stratified in both axes for any count, not only squares), shifted
+ * per pixel by a random toroidal offset (Cranley-Patterson), so every sample is
+ * uniform over the pixel and the estimate unbiased. One sample is the centre. */
 RG_INLINE void rg_sample_position(rg_uint x, rg_uint y, rg_uint sample, rg_uint spp, rg_uint seed, float* sx,
                                   float* sy) {
   if (spp <= 1u) {
@@ -43,15 +57,11 @@ RG_INLINE void rg_sample_position(rg_uint x, rg_uint y, rg_uint sample, rg_uint 
     *sy = (float)y + 0.5f;
     return;
   }
-  rg_uint cols = (rg_uint)ceil(sqrt((float)spp));
-  rg_uint rows = (spp + cols - 1u) / cols;
-  rg_uint cx = sample % cols;
-  rg_uint cy = sample / cols;
-  rg_uint key = rg_hash(x * 73856093u ^ y * 19349663u ^ seed) ^ (sample * 83492791u);
-  float jx = rg_hash_unit(key);
-  float jy = rg_hash_unit(key ^ 0x9E3779B9u);
-  *sx = (float)x + ((float)cx + jx) / (float)cols;
-  *sy = (float)y + ((float)cy + jy) / (float)rows;
+  rg_uint key = rg_hash(x * 73856093u ^ y * 19349663u ^ seed);
+  float u = ((float)sample + 0.5f) / (float)spp;
+  float v = (float)(rg_reverse_bits(sample) >> 8) * (1.0f / 16777216.0f);
+  *sx = (float)x + rg_wrap_unit(u + rg_hash_unit(key));
+  *sy = (float)y + rg_wrap_unit(v + rg_hash_unit(key ^ 0x9E3779B9u));
 }
 
 #endif /* RG_CAMERA_H */

@@ -151,29 +151,63 @@ TEST(CameraRays, CameraRaysAreRowMajorPixelCentres) {
 }
 
 TEST(CameraRays, SamplesAreStratifiedInsideThePixel) {
-  // One sample is the pixel centre; N samples fall one per cell of a
-  // ceil(sqrt(N))-column grid inside the pixel, and differ between pixels.
+  // One sample is the pixel centre. N samples are a Hammersley set shifted per
+  // pixel: along x they are exactly 1/N apart (mod 1), along y too when N is a
+  // power of two, for any N, and the shift differs between pixels.
   float sx, sy;
   rg_sample_position(5, 9, 0, 1, 0x5EEDu, &sx, &sy);
   EXPECT_EQ(sx, 5.5f);
   EXPECT_EQ(sy, 9.5f);
-  for (uint32_t spp : {2u, 4u, 9u, 16u, 17u}) {
-    const uint32_t cols = static_cast<uint32_t>(std::ceil(std::sqrt(static_cast<double>(spp))));
-    const uint32_t rows = (spp + cols - 1) / cols;
-    std::set<std::pair<int, int>> cells;
+  for (uint32_t spp : {2u, 3u, 4u, 9u, 16u, 17u, 32u}) {
+    std::vector<double> xs, ys;
     for (uint32_t s = 0; s < spp; ++s) {
       rg_sample_position(3, 4, s, spp, 0x5EEDu, &sx, &sy);
       ASSERT_GE(sx, 3.0f);
       ASSERT_LT(sx, 4.0f);
       ASSERT_GE(sy, 4.0f);
       ASSERT_LT(sy, 5.0f);
-      cells.insert({static_cast<int>((sx - 3.0f) * cols), static_cast<int>((sy - 4.0f) * rows)});
+      xs.push_back(sx - 3.0);
+      ys.push_back(sy - 4.0);
     }
-    EXPECT_EQ(cells.size(), spp) << spp << " samples share strata";
+    auto expectEvenlySpaced = [&](std::vector<double> v, const char* axis) {
+      std::sort(v.begin(), v.end());
+      for (size_t k = 0; k < v.size(); ++k) {
+        const double next = k + 1 < v.size() ? v[k + 1] : v[0] + 1.0;
+        EXPECT_NEAR(next - v[k], 1.0 / spp, 1e-5) << spp << " samples, " << axis;
+      }
+    };
+    expectEvenlySpaced(xs, "x");
+    if ((spp & (spp - 1)) == 0) expectEvenlySpaced(ys, "y");
     float ox, oy;
     rg_sample_position(4, 4, 0, spp, 0x5EEDu, &ox, &oy);
     rg_sample_position(3, 4, 0, spp, 0x5EEDu, &sx, &sy);
     EXPECT_NE(ox - 4.0f, sx - 3.0f) << "neighbouring pixels jitter identically";
+  }
+}
+
+TEST(CameraRays, SamplesAreUnbiasedForAnyCount) {
+  // Averaged over many pixels, sample offsets are uniform in the pixel: mean
+  // 1/2 and variance 1/12 on each axis, whatever the count (a grid that leaves
+  // cells empty for non-square counts would pull the mean off the centre).
+  for (uint32_t spp : {2u, 3u, 5u, 8u, 17u, 32u}) {
+    double mx = 0, my = 0, vx = 0, vy = 0;
+    const int pixels = 4096;
+    for (int p = 0; p < pixels; ++p)
+      for (uint32_t s = 0; s < spp; ++s) {
+        float sx, sy;
+        const uint32_t x = static_cast<uint32_t>(p % 64), y = static_cast<uint32_t>(p / 64);
+        rg_sample_position(x, y, s, spp, 0x5EEDu, &sx, &sy);
+        const double ux = sx - x, uy = sy - y;
+        mx += ux;
+        my += uy;
+        vx += (ux - 0.5) * (ux - 0.5);
+        vy += (uy - 0.5) * (uy - 0.5);
+      }
+    const double n = static_cast<double>(pixels) * spp;
+    EXPECT_NEAR(mx / n, 0.5, 0.01) << spp;
+    EXPECT_NEAR(my / n, 0.5, 0.01) << spp;
+    EXPECT_NEAR(vx / n, 1.0 / 12.0, 0.005) << spp;
+    EXPECT_NEAR(vy / n, 1.0 / 12.0, 0.005) << spp;
   }
 }
 
