@@ -22,7 +22,7 @@ export RG_TEST_SOURCE_DIR="$root" RENDERGIRL_CACHE_DIR="$root/.rgcache"
 rg="$d/bin/rendergirl"
 { nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv; "$rg" devices; } 2>&1 | tee "$out/devices.txt"
 
-if [ "$what" = tests ] || [ "$what" = all ]; then
+if [ "$what" = tests ] || [ "$what" = all ] || [ "$what" = peer+tests ]; then
   RG_TEST_DEVICE=gpu "$d/bin/rg_device_tests" --gtest_brief=1 >"$out/device_tests_gpu.log" 2>&1
   echo "device tests on GPU: rc=$?"; tail -3 "$out/device_tests_gpu.log"
   RG_TEST_DEVICE=gpu "$d/bin/rg_render_tests" --gtest_filter='-ConsoleCli.*' --gtest_brief=1 >"$out/render_tests_gpu.log" 2>&1
@@ -64,7 +64,7 @@ for line in open(sys.argv[1]):
 PY
 fi
 
-if [ "$what" = peer ] || [ "$what" = all ]; then
+if [ "$what" = peer ] || [ "$what" = all ] || [ "$what" = peer+tests ]; then
   bash "$root/scripts/peer_tinybvh.sh" "$root/../shared/scenes/crytek_sponza/sponza.obj" "$out" 2>&1 | grep -E "MRays|BVH_GPU|CWBVH|gpu4|Loading|converted|failed|Validation" | head -20
 fi
 
@@ -74,5 +74,17 @@ if [ "$what" = paper ] || [ "$what" = all ]; then
     timeout 150 "$d/bin/rg_bench" paper --type "$type" --sizes 256,512,1024,2048 --bvh paper,sah,ordered --device gpu \
       --repeat 3 --scenes-dir "$shared" --max-paper-work 1e11 --out "$out/paper_gpu.jsonl" >/dev/null 2>>"$out/paper.err"
     echo "paper $type: rc=$?"
+  done
+fi
+
+if [ "$what" = profile ] || [ "$what" = all ]; then
+  # What bounds the trace kernel: Nsight Compute's summary sections, if it profiles OpenCL here.
+  sponza="$shared/crytek_sponza/sponza.obj"
+  for bvh in ordered sah; do
+    timeout 120 ncu --target-processes all -k regex:rg_trace_camera --launch-skip 1 --launch-count 1 \
+      --section SpeedOfLight --section Occupancy --section LaunchStats --section MemoryWorkloadAnalysis \
+      --section WarpStateStats "$rg" bench "$sponza" --camera-pos -120,20,0 --camera-target 100,30,0 --fov 60 \
+      --width 1920 --height 1080 --bvh "$bvh" --device gpu --repeat 2 --trace-only >"$out/ncu_$bvh.txt" 2>&1
+    echo "ncu $bvh: rc=$?"; grep -E "Duration|Throughput|Achieved Occupancy|Registers Per|Theoretical Occupancy|Warp Cycles Per Issued|L1/TEX Hit|L2 Hit|Stall" "$out/ncu_$bvh.txt" | head -16
   done
 fi

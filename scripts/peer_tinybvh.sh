@@ -36,6 +36,6 @@ cd "$work"
 # reference build plus the GPU kernels (the CPU tests are not compared here).
 sed -i '/^#elif defined ENABLE_OPENCL/{N;d}' tiny_bvh_speedtest.cpp
 sed -i -E 's@^#define (BUILD_(FULLSWEEP|DOUBLE|AVX|NEON|SBVH)|REFIT_|TRAVERSE_)@// &@' tiny_bvh_speedtest.cpp
-g++ -O3 -march=native -std=c++20 -fopenmp -I/usr/local/cuda/include tiny_bvh_speedtest.cpp -o speedtest \
+g++ -O3 -march=native -std=c++20 -fopenmp -I/usr/local/cuda/include -I/usr/local/cuda/include/CL tiny_bvh_speedtest.cpp -o speedtest \
   -L/usr/local/cuda/lib64 -lOpenCL -lpthread >"$out/tinybvh_build.log" 2>&1 || { echo "tinybvh build failed"; tail -20 "$out/tinybvh_build.log"; exit 1; }
 timeout 300 ./speedtest 2>&1 | tee "$out/tinybvh_speedtest.log"

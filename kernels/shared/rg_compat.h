@@ -24,9 +24,13 @@ typedef ulong rg_ulong;
 typedef float3 rg_float3;
 
 #define rg_make_float3(x, y, z) ((float3)((x), (y), (z)))
-#define rg_dot(a, b) dot((a), (b))
-#define rg_cross(a, b) cross((a), (b))
-#define rg_length(a) length(a)
+/* Written out rather than the dot/cross/length built-ins: those may fuse
+ * multiply-adds or rescale (NVIDIA's do), and the host must round the same. */
+inline float rg_dot(float3 a, float3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline float3 rg_cross(float3 a, float3 b) {
+  return (float3)(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+inline float rg_length(float3 a) { return sqrt(rg_dot(a, a)); }
 #define rg_min3(a, b) fmin((a), (b))
 #define rg_max3(a, b) fmax((a), (b))
 #define rg_abs3(a) fabs(a)

@@ -101,11 +101,12 @@ TEST(BvhPairs, TopLevelLeavesAreSingleInstances) {
   std::vector<RgBvhPair> pairs = ToPairs(top.nodes, true);
   std::vector<int> seen(boxes.size(), 0);
   for (const RgBvhPair& p : pairs)
-    for (auto [link, count] : {std::pair{p.left, p.left_count}, std::pair{p.right, p.right_count}})
+    for (auto [link, count] : {std::pair{p.left, p.left_count}, std::pair{p.right, p.right_count}}) {
       if (link < 0 && count > 0) {
         EXPECT_EQ(count, 1u);
         ++seen[static_cast<size_t>(~link)];
       }
+    }
   for (int s : seen) EXPECT_EQ(s, 1);
 }
 
