@@ -83,10 +83,33 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   const bool ordered = mode == BvhMode::Ordered;
   // The ordered mode walks the very trees of the sah mode, so they share cached levels.
   const BvhMode levelMode = ordered ? BvhMode::Sah : mode;
+  for (size_t i = 0; i < instances.size(); ++i)
+    if (instances[i].mesh >= meshes.size())
+      throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
+                              instances[i].name, instances[i].mesh, meshes.size()));
+
+  // Ordered mode: untransformed instances of meshes drawn once (the objects of
+  // an OBJ file) share one bottom level, so rays are not sorted through a top
+  // level of overlapping object boxes. Each triangle keeps its own instance.
+  std::vector<uint32_t> merged;
+  std::vector<char> meshMerged(meshes.size(), 0);
+  const bvh::BottomLevel* mergedLevel = nullptr;
+  if (ordered) {
+    std::vector<uint32_t> uses(meshes.size(), 0);
+    for (const Instance& inst : instances) ++uses[inst.mesh];
+    for (uint32_t i = 0; i < instances.size(); ++i)
+      if (instances[i].transform.IsIdentity() && uses[instances[i].mesh] == 1) merged.push_back(i);
+    if (merged.size() < 2) merged.clear();
+  }
+  for (uint32_t i : merged) meshMerged[instances[i].mesh] = 1;
   std::vector<const bvh::BottomLevel*> levels;
   levels.reserve(meshes.size());
   for (uint32_t m = 0; m < meshes.size(); ++m) {
     const Mesh& mesh = meshes[m];
+    if (meshMerged[m]) {  // reached only through the merged level
+      levels.push_back(nullptr);
+      continue;
+    }
     std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, static_cast<int>(levelMode)}];
     if (!cached || cached->version != mesh.version) {
       const auto start = Clock::now();
@@ -102,24 +125,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
     }
     levels.push_back(&cached->level);
   }
-  for (size_t i = 0; i < instances.size(); ++i)
-    if (instances[i].mesh >= levels.size())
-      throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
-                              instances[i].name, instances[i].mesh, levels.size()));
 
-  // Ordered mode: untransformed instances of meshes drawn once (the objects of
-  // an OBJ file) share one bottom level, so rays are not sorted through a top
-  // level of overlapping object boxes. Each triangle keeps its own instance.
-  std::vector<uint32_t> merged;
-  std::vector<char> meshMerged(meshes.size(), 0);
-  const bvh::BottomLevel* mergedLevel = nullptr;
-  if (ordered) {
-    std::vector<uint32_t> uses(meshes.size(), 0);
-    for (const Instance& inst : instances) ++uses[inst.mesh];
-    for (uint32_t i = 0; i < instances.size(); ++i)
-      if (instances[i].transform.IsIdentity() && uses[instances[i].mesh] == 1) merged.push_back(i);
-    if (merged.size() < 2) merged.clear();
-  }
   if (!merged.empty()) {
     uint64_t key = 1469598103934665603ull;
     for (uint32_t i : merged) {
@@ -154,7 +160,6 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
       building += Clock::now() - start;
     }
     mergedLevel = &cached->level;
-    for (uint32_t i : merged) meshMerged[instances[i].mesh] = 1;
   }
 
   // The levels the snapshot holds: every mesh's (an empty range for merged
@@ -207,10 +212,9 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
     rgInst.mesh = inst.mesh;
     rgInst.flags = inst.transform.IsIdentity() ? RG_INSTANCE_IDENTITY : 0u;
     snap.instances.push_back(rgInst);
-    const bvh::BottomLevel& level = *levels[inst.mesh];
     // Merged instances are reached through the merged one; they stay for shading.
-    if (!meshMerged[inst.mesh] && !level.triangles.empty())
-      instanceBounds[i] = TransformBounds(level.bounds, inst.transform);
+    const bvh::BottomLevel* level = levels[inst.mesh];
+    if (level && !level->triangles.empty()) instanceBounds[i] = TransformBounds(level->bounds, inst.transform);
   }
   if (mergedLevel) {
     RgInstance group{};
