@@ -185,13 +185,7 @@ Scene LoadScene(const std::string& path) {
 }
 
 std::vector<RgRay> CameraRays(const Camera& camera, uint32_t width, uint32_t height) {
-  RgCamera cam = MakeDeviceCamera(camera, width, height);
-  std::vector<RgRay> rays;
-  rays.reserve(static_cast<size_t>(width) * height);
-  for (uint32_t y = 0; y < height; ++y)
-    for (uint32_t x = 0; x < width; ++x)
-      rays.push_back(rg_camera_ray(&cam, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f));
-  return rays;
+  return PixelCentreRays(camera, width, height);
 }
 
 std::vector<RgRay> SampleCameraRays(const Camera& camera, uint32_t width, uint32_t height, uint32_t count) {

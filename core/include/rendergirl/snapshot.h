@@ -82,5 +82,8 @@ RgLight ToDeviceLight(const Light& l);
 /// Precomputes the device camera for an image size; throws rg::Error when the
 /// camera is degenerate (position == target, up parallel to the view, fov out of (0, 180)).
 RgCamera MakeDeviceCamera(const Camera& camera, uint32_t width, uint32_t height);
+/// The one-sample rays of an image, row-major from the top row, through the
+/// pixel centres exactly as the kernels make them (tests, benchmarks, tools).
+std::vector<RgRay> PixelCentreRays(const Camera& camera, uint32_t width, uint32_t height);
 
 }  // namespace rg

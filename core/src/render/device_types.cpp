@@ -3,6 +3,8 @@
 #include <rendergirl/error.h>
 #include <rendergirl/snapshot.h>
 
+#include "shared/rg_camera.h"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -83,6 +85,16 @@ RgCamera MakeDeviceCamera(const Camera& c, uint32_t width, uint32_t height) {
   d.width = width;
   d.height = height;
   return d;
+}
+
+std::vector<RgRay> PixelCentreRays(const Camera& camera, uint32_t width, uint32_t height) {
+  RgCamera cam = MakeDeviceCamera(camera, width, height);
+  std::vector<RgRay> rays;
+  rays.reserve(static_cast<size_t>(width) * height);
+  for (uint32_t y = 0; y < height; ++y)
+    for (uint32_t x = 0; x < width; ++x)
+      rays.push_back(rg_camera_ray(&cam, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f));
+  return rays;
 }
 
 }  // namespace rg

@@ -204,12 +204,8 @@ struct Renderer::Impl {
     return i;
   }
 
-  // Enqueues a launch over width x rows pixels in 8 x 8 tiles (see rg_tile_pixel
-  // in kernels/rg_render.cl), waits, returns the profiled kernel ms.
-  double LaunchPixels(cl_kernel k, uint32_t width, uint32_t rows) {
-    const size_t tiles = RoundUp(width, kTile) / kTile * (RoundUp(rows, kTile) / kTile);
-    size_t global = tiles * kTile * kTile;
-    size_t local = kTile * kTile;
+  // Enqueues a one-dimensional launch, waits, returns the profiled kernel ms.
+  double Launch(cl_kernel k, size_t global, size_t local) {
     cl_event raw = nullptr;
     cl::Check(clEnqueueNDRangeKernel(queue.Get(), k, 1, nullptr, &global, &local, 0, nullptr, &raw),
               "clEnqueueNDRangeKernel");
@@ -218,16 +214,13 @@ struct Renderer::Impl {
     return EventMs(raw);
   }
 
-  double Launch1D(cl_kernel k, size_t count) {
-    size_t local = 64;
-    size_t global = RoundUp(std::max<size_t>(count, 1), local);
-    cl_event raw = nullptr;
-    cl::Check(clEnqueueNDRangeKernel(queue.Get(), k, 1, nullptr, &global, &local, 0, nullptr, &raw),
-              "clEnqueueNDRangeKernel");
-    cl::Event ev(raw);
-    cl::Check(clWaitForEvents(1, &raw), "clWaitForEvents");
-    return EventMs(raw);
+  // width x rows pixels in 8 x 8 tiles (see rg_tile_pixel in kernels/rg_render.cl).
+  double LaunchPixels(cl_kernel k, uint32_t width, uint32_t rows) {
+    const size_t tiles = RoundUp(width, kTile) / kTile * (RoundUp(rows, kTile) / kTile);
+    return Launch(k, tiles * kTile * kTile, kTile * kTile);
   }
+
+  double Launch1D(cl_kernel k, size_t count) { return Launch(k, RoundUp(std::max<size_t>(count, 1), 64), 64); }
 
   static double EventMs(cl_event ev) {
     cl_ulong t0 = 0, t1 = 0;
