@@ -43,7 +43,9 @@ void Walk(const std::vector<RgBvhPair>& pairs, const std::vector<RgTriangle>& tr
     const int32_t link = side ? p.right : p.left;
     const uint32_t count = side ? p.right_count : p.left_count;
     const Box box = side ? RightBox(p) : LeftBox(p);
-    if (parent && count + (link >= 0 ? 1 : 0) > 0) EXPECT_TRUE(Contains(*parent, box));
+    if (parent && count + (link >= 0 ? 1 : 0) > 0) {
+      EXPECT_TRUE(Contains(*parent, box));
+    }
     if (link >= 0) {
       EXPECT_GT(link, node) << "children follow their parent (pre-order)";
       Walk(pairs, tris, link, &box, seen, depth + 1, maxDepth);
