@@ -48,6 +48,11 @@ struct SceneSnapshot {
   Bounds bounds;
   Vec3 world;
   BvhStats stats;
+  /// Unique per SnapshotBuilder::Build (0 for a snapshot made by hand). The
+  /// renderer re-uploads nodes, triangles, faces and normals only when it
+  /// changes, so those arrays must not be edited after Build; materials,
+  /// lights, meshes and instances are compared by content on every render.
+  uint64_t geometryId = 0;
 
   /// Bytes of geometry and shading data (without BVH nodes).
   uint64_t SceneBytes() const;

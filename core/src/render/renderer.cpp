@@ -48,15 +48,21 @@ uint64_t HashVector(const std::vector<T>& v, uint64_t h) {
 
 uint64_t SnapshotKey(const SceneSnapshot& s) {
   uint64_t h = 1469598103934665603ull ^ static_cast<uint64_t>(s.mode);
-  h = HashVector(s.topNodes, h);
-  h = HashVector(s.bottomNodes, h);
-  h = HashVector(s.topPairs, h);
-  h = HashVector(s.bottomPairs, h);
-  h = HashVector(s.triangles, h);
+  // Built snapshots name their geometry; hashing tens of megabytes on every
+  // render would cost more than some GPU renders take.
+  if (s.geometryId != 0) {
+    h = (h ^ s.geometryId) * 1099511628211ull;
+  } else {
+    h = HashVector(s.topNodes, h);
+    h = HashVector(s.bottomNodes, h);
+    h = HashVector(s.topPairs, h);
+    h = HashVector(s.bottomPairs, h);
+    h = HashVector(s.triangles, h);
+    h = HashVector(s.faces, h);
+    h = HashVector(s.normals, h);
+  }
   h = HashVector(s.meshes, h);
   h = HashVector(s.instances, h);
-  h = HashVector(s.faces, h);
-  h = HashVector(s.normals, h);
   h = HashVector(s.materials, h);
   h = HashVector(s.lights, h);
   h = HashVector(std::vector<float>{s.world.x, s.world.y, s.world.z}, h);

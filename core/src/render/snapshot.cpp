@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -263,6 +264,8 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   for (const Light& light : scene.Lights()) snap.lights.push_back(ToDeviceLight(light));
   snap.bounds = scene.WorldBounds();
   snap.world = scene.WorldColor();
+  static std::atomic<uint64_t> nextGeometryId{1};
+  snap.geometryId = nextGeometryId.fetch_add(1);
 
   LogInfo("{} BVH: {} meshes ({} rebuilt), {} instances, {} triangles, {} top and {} bottom nodes, {:.2f} ms",
           BvhModeName(mode), meshes.size(), stats.meshesRebuilt, instances.size(), stats.triangles, stats.topNodes,
