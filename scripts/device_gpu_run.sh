@@ -27,6 +27,11 @@ if [ "$what" = tests ] || [ "$what" = all ] || [ "$what" = peer+tests ]; then
   echo "device tests on GPU: rc=$?"; tail -3 "$out/device_tests_gpu.log"
   RG_TEST_DEVICE=gpu "$d/bin/rg_render_tests" --gtest_filter='-ConsoleCli.*' --gtest_brief=1 >"$out/render_tests_gpu.log" 2>&1
   echo "render tests on GPU: rc=$?"; grep -E "rmse|PASSED|FAILED" "$out/render_tests_gpu.log" | head -20
+  if [ "$what" = peer+tests ]; then  # a short shaded figure with the current upload path
+    "$rg" bench "$shared/crytek_sponza/sponza.obj" --camera-pos -120,20,0 --camera-target 100,30,0 --fov 60 --width 1920 \
+      --height 1080 --bvh ordered --device gpu --repeat 5 --light sun:-0.3,-1,-0.2 >"$out/shaded.json" 2>/dev/null
+    cat "$out/shaded.json"
+  fi
 fi
 
 if [ "$what" = bench ] || [ "$what" = all ]; then
