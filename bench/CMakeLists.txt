@@ -10,12 +10,14 @@ find_package(Python3 COMPONENTS Interpreter)
 get_filename_component(RG_BENCH_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
 
 add_executable(rg_bench
-  rg_bench.cpp bench_common.cpp embree_scene.cpp procedural.cpp
-  accuracy.cpp embree_compare.cpp paper.cpp scale.cpp rmse.cpp)
+  rg_bench.cpp bench_common.cpp procedural.cpp
+  accuracy.cpp embree_compare.cpp paper.cpp scale.cpp rmse.cpp
+  # The Embree reference and the hit comparison of the tests, so both judge hits alike.
+  ${RG_BENCH_ROOT}/tests/support/embree_scene.cpp ${RG_BENCH_ROOT}/tests/support/embree_reference.cpp)
 # The shared kernel headers (camera rays, surface, robust offsets) run on the
 # host here exactly as in the kernels; the top level's -ffp-contract=off makes
 # them round alike.
-target_include_directories(rg_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${RG_BENCH_ROOT}/kernels)
+target_include_directories(rg_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${RG_BENCH_ROOT}/kernels ${RG_BENCH_ROOT}/tests)
 target_compile_definitions(rg_bench PRIVATE RG_SOURCE_DIR="${RG_BENCH_ROOT}")
 target_link_libraries(rg_bench PRIVATE rendergirl_core embree CLI11::CLI11 fmt::fmt)
 

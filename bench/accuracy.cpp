@@ -6,7 +6,8 @@
 #include <rendergirl/defaults.h>
 
 #include "accuracy_fields.h"
-#include "embree_scene.h"
+#include "support/embree_reference.h"
+#include "support/embree_scene.h"
 #include "experiments.h"
 
 namespace rg::bench {

@@ -6,9 +6,18 @@
 #include <span>
 
 #include "bench_common.h"
-#include "embree_scene.h"
+#include "support/embree_reference.h"
+#include "support/embree_scene.h"
 
 namespace rg::bench {
+
+// The Embree scene and the hit comparison are the tests' (tests/support), so
+// benchmarks and tests judge hits by one set of rules.
+using test::CompareHits;
+using test::EmbreeOptions;
+using test::EmbreeScene;
+using test::HitComparison;
+using test::ParallelChunks;
 
 /// rays, both_hit, both_miss, false_misses, false_hits, id_disagreements,
 /// ties, t_mismatches and each of the last five per million rays.

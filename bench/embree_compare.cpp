@@ -8,7 +8,8 @@
 #include <thread>
 
 #include "accuracy_fields.h"
-#include "embree_scene.h"
+#include "support/embree_reference.h"
+#include "support/embree_scene.h"
 #include "experiments.h"
 
 namespace rg::bench {

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
-// Embree 3 as the reference and the speed yardstick of rg_bench. A bench-local
-// copy of the ideas in tests/support/embree_reference.cpp (same baking of
-// instances, same id mapping, same comparison rules), with the device
-// configuration and build quality open, the commit timed, and tracing over
-// ranges so several threads can share one scene.
+// Embree 3 as the independent reference of the tests (EmbreeReference in
+// embree_reference.h) and the speed yardstick of rg_bench: every instance
+// baked to world space, load-order triangle ids, the device configuration and
+// build quality open, the commit timed, and tracing over ranges so several
+// threads can share one scene.
 #pragma once
 
 #include <rendergirl/scene.h>
@@ -17,7 +17,7 @@
 
 #include "shared/rg_types.h"
 
-namespace rg::bench {
+namespace rg::test {
 
 /// How the Embree scene is made.
 struct EmbreeOptions {
@@ -63,24 +63,4 @@ class EmbreeScene {
 /// shared counter so a slow region of the image does not idle a thread.
 void ParallelChunks(uint32_t threads, size_t count, size_t chunk, const std::function<void(size_t, size_t)>& fn);
 
-/// How one set of hits differs from a reference, ray by ray (the rules of
-/// tests/support/embree_reference.cpp CompareHits).
-struct HitComparison {
-  uint64_t rays = 0;
-  uint64_t bothHit = 0;
-  uint64_t bothMiss = 0;
-  uint64_t falseMisses = 0;      ///< we miss, the reference hits
-  uint64_t falseHits = 0;        ///< we hit, the reference misses
-  uint64_t idDisagreements = 0;  ///< other triangle or instance and |dt| > kTolerance * max(1, t)
-  uint64_t ties = 0;             ///< other triangle at the same t (shared edges, coplanar duplicates)
-  uint64_t tMismatch = 0;        ///< same triangle, |dt| > kTolerance * t
-  /// Relative t tolerance.
-  static constexpr double kTolerance = 1e-4;
-  /// count per million rays.
-  double PerMillion(uint64_t count) const { return rays ? 1e6 * static_cast<double>(count) / rays : 0.0; }
-};
-
-/// Compares `ours` with `reference` (same rays, same order).
-HitComparison CompareHits(std::span<const RgHit> ours, std::span<const RgHit> reference);
-
-}  // namespace rg::bench
+}  // namespace rg::test

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
-#include "embree_scene.h"
+#include "support/embree_scene.h"
 
 #include <embree3/rtcore.h>
 #include <fmt/format.h>
@@ -13,9 +13,8 @@
 #include <mutex>
 #include <thread>
 
-#include "bench_common.h"
 
-namespace rg::bench {
+namespace rg::test {
 
 namespace {
 
@@ -142,7 +141,7 @@ EmbreeScene::EmbreeScene(const Scene& scene, const EmbreeOptions& options) : m_i
   // our SnapshotBuilder; copying vertices into its buffers is setup.
   const auto start = std::chrono::steady_clock::now();
   rtcCommitScene(d.scene);
-  m_commitMs = MsSince(start);
+  m_commitMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   CheckErrors("rtcCommitScene");
 }
 
@@ -206,35 +205,4 @@ void ParallelChunks(uint32_t threads, size_t count, size_t chunk, const std::fun
   for (auto& t : pool) t.join();
 }
 
-HitComparison CompareHits(std::span<const RgHit> ours, std::span<const RgHit> reference) {
-  if (ours.size() != reference.size())
-    throw Error(fmt::format("CompareHits: {} hits against {} reference hits", ours.size(), reference.size()));
-  HitComparison c;
-  c.rays = ours.size();
-  for (size_t i = 0; i < ours.size(); ++i) {
-    const RgHit& a = ours[i];
-    const RgHit& b = reference[i];
-    const bool hitA = a.triangle != RG_INVALID_ID;
-    const bool hitB = b.triangle != RG_INVALID_ID;
-    if (!hitA && !hitB) {
-      ++c.bothMiss;
-    } else if (!hitA) {
-      ++c.falseMisses;
-    } else if (!hitB) {
-      ++c.falseHits;
-    } else {
-      ++c.bothHit;
-      const double dt = std::fabs(static_cast<double>(a.t) - static_cast<double>(b.t));
-      if (a.triangle == b.triangle && a.instance == b.instance) {
-        if (dt > HitComparison::kTolerance * std::fabs(static_cast<double>(b.t))) ++c.tMismatch;
-      } else if (dt > HitComparison::kTolerance * std::max(1.0, std::fabs(static_cast<double>(b.t)))) {
-        ++c.idDisagreements;
-      } else {
-        ++c.ties;
-      }
-    }
-  }
-  return c;
-}
-
-}  // namespace rg::bench
+}  // namespace rg::test
