@@ -14,18 +14,12 @@
 #include <vector>
 
 #include "shared/rg_intersect.h"
+#include "support/kernel_values.h"
 
 namespace rg::test {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-
-std::string Str(rg_float3 v) {
-  std::ostringstream s;
-  s.precision(9);
-  s << "(" << v.x << ", " << v.y << ", " << v.z << ")";
-  return s.str();
-}
 
 struct Box {
   rg_float3 lo, hi;

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "shared/rg_traverse.h"
+#include "support/kernel_values.h"
 #include "support/cpu_reference.h"
 #include "support/test_meshes.h"
 
@@ -35,17 +36,6 @@ struct TriHit {
   size_t index;
   float t, u, v;
 };
-
-rg_float3 F3(Vec3 v) {
-  return rg_make_float3(v.x, v.y, v.z);
-}
-
-std::string Str(rg_float3 v) {
-  std::ostringstream s;
-  s.precision(9);
-  s << "(" << v.x << ", " << v.y << ", " << v.z << ")";
-  return s.str();
-}
 
 // Every triangle of `m` that the ray hits, by brute force.
 std::vector<TriHit> HitAll(const MeshData& m, rg_float3 org, rg_float3 dir, float tmin = 0.0f, float tmax = kInf) {
