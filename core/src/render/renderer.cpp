@@ -105,20 +105,17 @@ struct Renderer::Impl {
     if (bytes > info.maxAllocBytes && info.maxAllocBytes > 0)
       throw Error(fmt::format("a buffer of {} exceeds the largest allocation {} allows ({})", MiB(bytes), info.name,
                               MiB(info.maxAllocBytes)));
+    // Zero-length inputs still get a (16-byte, never read) buffer: OpenCL has no empty ones.
+    const bool copy = host != nullptr && bytes > 0;
     cl_int err = CL_SUCCESS;
-    cl::Memory m(clCreateBuffer(context.Get(), flags | (host ? CL_MEM_COPY_HOST_PTR : 0), std::max<size_t>(bytes, 16),
-                                host && bytes ? const_cast<void*>(host) : nullptr, &err));
-    if (host && bytes == 0) {
-      // Zero-length inputs still need a valid buffer; contents are never read.
-      err = err == CL_INVALID_HOST_PTR ? CL_SUCCESS : err;
-    }
+    cl::Memory m(clCreateBuffer(context.Get(), flags | (copy ? CL_MEM_COPY_HOST_PTR : 0), std::max<size_t>(bytes, 16),
+                                copy ? const_cast<void*>(host) : nullptr, &err));
     cl::Check(err, "clCreateBuffer");
     return m;
   }
 
   template <typename T>
   cl::Memory Upload(const std::vector<T>& v) {
-    if (v.empty()) return CreateBuffer(CL_MEM_READ_ONLY, 16);
     return CreateBuffer(CL_MEM_READ_ONLY, v.size() * sizeof(T), v.data());
   }
 
