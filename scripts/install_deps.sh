@@ -8,6 +8,9 @@ packages=(
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libtinyobjloader-dev libpng-dev libopenexr-dev libcli11-dev libfmt-dev
   libgtest-dev libgmock-dev libembree-dev python3
+  libwxgtk3.2-dev xvfb xauth
+  pybind11-dev python3-dev python3-numpy blender
+  clang libclang-rt-14-dev
 )
 
 missing=()
