@@ -35,3 +35,10 @@ rg_test_binary(rg_render_tests render render)
 if(TARGET rendergirl AND TARGET rg_render_tests)
   add_dependencies(rg_render_tests rendergirl)
 endif()
+
+# Front-end and reliability suites, each with its own CMakeLists.txt.
+foreach(suite gui blender robustness)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
+    add_subdirectory(${suite})
+  endif()
+endforeach()
