@@ -93,6 +93,33 @@ RG_INLINE int rg_pair_right(RG_GLOBAL const RgBvhPair* n, const RgRayPre* r, flo
  * than the best hit (with the slab test's margin, so ties are kept). */
 RG_INLINE int rg_still_open(float t_enter, float best) { return t_enter <= best * RG_SLAB_SCALE || best == RG_INFINITY; }
 
+/* One step of an ordered walk after a node's two boxes were tested (leaf hits
+ * already handled and cleared): enter the nearer hit child and push the other,
+ * or pop the nearest stacked subtree still open. Returns 0 when the walk is done. */
+RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, float tr, float best, int* stack_node,
+                              float* stack_t, int* sp, int* cur) {
+  if (hl && hr) {
+    int near_first = tl <= tr;
+    stack_node[*sp] = near_first ? right : left;
+    stack_t[*sp] = near_first ? tr : tl;
+    ++*sp;
+    *cur = near_first ? left : right;
+    return 1;
+  }
+  if (hl || hr) {
+    *cur = hl ? left : right;
+    return 1;
+  }
+  while (*sp > 0) {
+    --*sp;
+    if (rg_still_open(stack_t[*sp], best)) {
+      *cur = stack_node[*sp];
+      return 1;
+    }
+  }
+  return 0;
+}
+
 /* Ordered walk of one instance's bottom level: both children's boxes from one
  * node, leaves tested at once, the nearer inner child entered first and the
  * other pushed with its entry distance. Returns 1 when any_hit found a hit. */
@@ -121,28 +148,7 @@ RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, R
         return 1;
       hr = 0;
     }
-    if (hl && hr) {
-      int near_first = tl <= tr;
-      stack_node[sp] = near_first ? n->right : n->left;
-      stack_t[sp] = near_first ? tr : tl;
-      ++sp;
-      cur = near_first ? n->left : n->right;
-      continue;
-    }
-    if (hl) {
-      cur = n->left;
-      continue;
-    }
-    if (hr) {
-      cur = n->right;
-      continue;
-    }
-    for (;;) {
-      if (sp == 0) return 0;
-      --sp;
-      if (rg_still_open(stack_t[sp], hit->t)) break;
-    }
-    cur = stack_node[sp];
+    if (!rg_ordered_next(n->left, n->right, hl, hr, tl, tr, hit->t, stack_node, stack_t, &sp, &cur)) return 0;
   }
 }
 
@@ -187,33 +193,7 @@ RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 
         return hit;
       hr = 0;
     }
-    if (hl && hr) {
-      int near_first = tl <= tr;
-      stack_node[sp] = near_first ? n->right : n->left;
-      stack_t[sp] = near_first ? tr : tl;
-      ++sp;
-      cur = near_first ? n->left : n->right;
-      continue;
-    }
-    if (hl) {
-      cur = n->left;
-      continue;
-    }
-    if (hr) {
-      cur = n->right;
-      continue;
-    }
-    int done = 0;
-    for (;;) {
-      if (sp == 0) {
-        done = 1;
-        break;
-      }
-      --sp;
-      if (rg_still_open(stack_t[sp], hit.t)) break;
-    }
-    if (done) break;
-    cur = stack_node[sp];
+    if (!rg_ordered_next(n->left, n->right, hl, hr, tl, tr, hit.t, stack_node, stack_t, &sp, &cur)) break;
   }
   if (hit.triangle == RG_INVALID_ID) hit.t = RG_INFINITY;
   return hit;

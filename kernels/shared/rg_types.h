@@ -132,7 +132,7 @@ typedef struct RgLight {
 typedef struct RgCamera {
   float px, py, pz;
   rg_uint width;
-  float fx, fy, fz; /* forward, unit */
+  float fx, fy, fz; /* forward, unit; plus right and up times the lens shift when shifted */
   rg_uint height;
   float rx, ry, rz; /* right * tan(fov/2) * aspect */
   float pad0;

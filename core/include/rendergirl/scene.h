@@ -43,6 +43,11 @@ struct Camera {
   Vec3 target{0.0f, 0.0f, 0.0f};
   Vec3 up{0.0f, 1.0f, 0.0f};
   float fovYDeg = 45.0f;  ///< vertical field of view in degrees
+  /// Lens shift (off-centre projection, as a shift lens or Blender's camera
+  /// shift): the image centre moves right by this fraction of the image width.
+  float shiftX = 0.0f;
+  /// Lens shift: the image centre moves up by this fraction of the image height.
+  float shiftY = 0.0f;
 };
 
 /// One triangle of the global triangle buffer (OBJ-shaped: indices into the

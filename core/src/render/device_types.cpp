@@ -75,13 +75,20 @@ RgCamera MakeDeviceCamera(const Camera& c, uint32_t width, uint32_t height) {
   if (!(c.fovYDeg > 0.0f && c.fovYDeg < 180.0f))
     throw Error(fmt::format("field of view {} degrees out of range (0, 180)", c.fovYDeg));
   if (width == 0 || height == 0) throw Error("camera image size must be at least 1x1");
+  if (!std::isfinite(c.shiftX) || !std::isfinite(c.shiftY))
+    throw Error(fmt::format("camera lens shift ({}, {}) must be finite", c.shiftX, c.shiftY));
   const float tanHalf = std::tan(c.fovYDeg * std::numbers::pi_v<float> / 360.0f);
   const float aspect = static_cast<float>(width) / static_cast<float>(height);
   RgCamera d{};
   d.px = c.position.x; d.py = c.position.y; d.pz = c.position.z;
-  d.fx = forward.x; d.fy = forward.y; d.fz = forward.z;
   d.rx = right.x * tanHalf * aspect; d.ry = right.y * tanHalf * aspect; d.rz = right.z * tanHalf * aspect;
   d.ux = up.x * tanHalf; d.uy = up.y * tanHalf; d.uz = up.z * tanHalf;
+  // A shift moves the image plane's centre within the plane: folding it into
+  // the forward term keeps the kernels' ray formula unchanged (they normalise).
+  const float sx = 2.0f * c.shiftX, sy = 2.0f * c.shiftY;
+  d.fx = forward.x + d.rx * sx + d.ux * sy;
+  d.fy = forward.y + d.ry * sx + d.uy * sy;
+  d.fz = forward.z + d.rz * sx + d.uz * sy;
   d.width = width;
   d.height = height;
   return d;
