@@ -91,11 +91,6 @@ RG_INLINE int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, fl
   return rg_intersect_box_enter(r, lo, hi, tmin, tmax, &t_enter);
 }
 
-RG_INLINE int rg_intersect_node(const RgRayPre* r, RG_GLOBAL const RgBvhNode* n, float tmin, float tmax) {
-  return rg_intersect_box(r, rg_make_float3(n->lo_x, n->lo_y, n->lo_z), rg_make_float3(n->hi_x, n->hi_y, n->hi_z),
-                          tmin, tmax);
-}
-
 /* Watertight triangle test. On a hit with t in (tmin, tmax) writes t and the
  * barycentrics of b (u) and c (v), and returns 1. Both sides of a triangle hit. */
 RG_INLINE int rg_intersect_triangle(const RgRayPre* r, rg_float3 a, rg_float3 b, rg_float3 c, float tmin,

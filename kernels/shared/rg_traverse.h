@@ -51,42 +51,122 @@ RG_INLINE rg_float3 rg_xform_normal(RG_GLOBAL const float* m, rg_float3 n) {
                         m[2] * n.x + m[6] * n.y + m[10] * n.z);
 }
 
+/* Nodes and triangles as the walk reads them. On the device they come in
+ * 16-byte loads: the buffers are 64-byte aligned and every record a multiple of
+ * 16 bytes, but a struct of floats alone is only known to be 4-byte aligned, so
+ * field reads would compile to one 4-byte load each. Same values either way. */
+typedef struct RgPairView {
+  rg_float3 l_lo, l_hi, r_lo, r_hi;
+  int left, right;
+  rg_uint left_count, right_count;
+} RgPairView;
+
+typedef struct RgTriView {
+  rg_float3 a, b, c;
+  rg_uint id, instance;
+} RgTriView;
+
+typedef struct RgNodeView {
+  rg_float3 lo, hi;
+  int escape, payload;
+} RgNodeView;
+
+#ifdef __OPENCL_VERSION__
+RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
+  RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)n;
+  float4 a = q[0], b = q[1], c = q[2], d = q[3];
+  RgPairView p;
+  p.l_lo = a.xyz;
+  p.left = as_int(a.w);
+  p.l_hi = b.xyz;
+  p.left_count = as_uint(b.w);
+  p.r_lo = c.xyz;
+  p.right = as_int(c.w);
+  p.r_hi = d.xyz;
+  p.right_count = as_uint(d.w);
+  return p;
+}
+
+RG_INLINE RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
+  RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)t;
+  float4 a = q[0], b = q[1], c = q[2];
+  RgTriView v;
+  v.a = a.xyz;
+  v.id = as_uint(a.w);
+  v.b = b.xyz;
+  v.instance = as_uint(b.w);
+  v.c = c.xyz;
+  return v;
+}
+
+RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
+  RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)n;
+  float4 a = q[0], b = q[1];
+  RgNodeView v;
+  v.lo = a.xyz;
+  v.escape = as_int(a.w);
+  v.hi = b.xyz;
+  v.payload = as_int(b.w);
+  return v;
+}
+#else
+RG_INLINE RgPairView rg_load_pair(const RgBvhPair* n) {
+  RgPairView p;
+  p.l_lo = rg_make_float3(n->l_lo_x, n->l_lo_y, n->l_lo_z);
+  p.left = n->left;
+  p.l_hi = rg_make_float3(n->l_hi_x, n->l_hi_y, n->l_hi_z);
+  p.left_count = n->left_count;
+  p.r_lo = rg_make_float3(n->r_lo_x, n->r_lo_y, n->r_lo_z);
+  p.right = n->right;
+  p.r_hi = rg_make_float3(n->r_hi_x, n->r_hi_y, n->r_hi_z);
+  p.right_count = n->right_count;
+  return p;
+}
+
+RG_INLINE RgTriView rg_load_triangle(const RgTriangle* t) {
+  RgTriView v;
+  v.a = rg_make_float3(t->ax, t->ay, t->az);
+  v.id = t->id;
+  v.b = rg_make_float3(t->bx, t->by, t->bz);
+  v.instance = t->instance;
+  v.c = rg_make_float3(t->cx, t->cy, t->cz);
+  return v;
+}
+
+RG_INLINE RgNodeView rg_load_node(const RgBvhNode* n) {
+  RgNodeView v;
+  v.lo = rg_make_float3(n->lo_x, n->lo_y, n->lo_z);
+  v.escape = n->escape;
+  v.hi = rg_make_float3(n->hi_x, n->hi_y, n->hi_z);
+  v.payload = n->payload;
+  return v;
+}
+#endif
+
 /* Tests triangles [first, first + count) of the triangle array; returns 1 when
  * any_hit found one (the caller stops), else 0. Updates *hit on a better hit.
  * In a merged bottom level each triangle names its own instance. */
 RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
                                 rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint i = first; i < first + count; ++i) {
-    RG_GLOBAL const RgTriangle* tri = s->tris + i;
-    rg_uint instance = merged ? tri->instance : group_instance;
+    RgTriView tri = rg_load_triangle(s->tris + i);
+    rg_uint instance = merged ? tri.instance : group_instance;
     float t, u, v;
     /* Once a hit exists, accept t equal to it, so ties can be ordered below. */
     float limit = hit->triangle == RG_INVALID_ID ? hit->t : hit->t * RG_SLAB_SCALE;
-    if (!rg_intersect_triangle(r, rg_make_float3(tri->ax, tri->ay, tri->az), rg_make_float3(tri->bx, tri->by, tri->bz),
-                               rg_make_float3(tri->cx, tri->cy, tri->cz), tmin, limit, &t, &u, &v))
-      continue;
-    int better = t < hit->t || (t == hit->t && (tri->id < hit->triangle ||
-                                               (tri->id == hit->triangle && instance < hit->instance)));
+    if (!rg_intersect_triangle(r, tri.a, tri.b, tri.c, tmin, limit, &t, &u, &v)) continue;
+    int better = t < hit->t || (t == hit->t && (tri.id < hit->triangle ||
+                                               (tri.id == hit->triangle && instance < hit->instance)));
     if (!better) continue;
     hit->t = t;
     hit->u = u;
     hit->v = v;
-    hit->triangle = tri->id;
+    hit->triangle = tri.id;
     hit->instance = instance;
     hit->slot = i;
     if (any_hit) return 1;
   }
   return 0;
-}
-
-RG_INLINE int rg_pair_left(RG_GLOBAL const RgBvhPair* n, const RgRayPre* r, float tmin, float tmax, float* t) {
-  return rg_intersect_box_enter(r, rg_make_float3(n->l_lo_x, n->l_lo_y, n->l_lo_z),
-                                rg_make_float3(n->l_hi_x, n->l_hi_y, n->l_hi_z), tmin, tmax, t);
-}
-
-RG_INLINE int rg_pair_right(RG_GLOBAL const RgBvhPair* n, const RgRayPre* r, float tmin, float tmax, float* t) {
-  return rg_intersect_box_enter(r, rg_make_float3(n->r_lo_x, n->r_lo_y, n->r_lo_z),
-                                rg_make_float3(n->r_hi_x, n->r_hi_y, n->r_hi_z), tmin, tmax, t);
 }
 
 /* A stacked subtree is still worth entering: its box was entered no later
@@ -132,23 +212,23 @@ RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, R
   int sp = 0;
   int cur = 0;
   for (;;) {
-    RG_GLOBAL const RgBvhPair* n = nodes + cur;
+    RgPairView n = rg_load_pair(nodes + cur);
     float tl, tr;
-    int hl = rg_pair_left(n, r, tmin, hit->t, &tl);
-    int hr = rg_pair_right(n, r, tmin, hit->t, &tr);
-    if (hl && n->left < 0) {
-      if (rg_test_triangles(s, r, mesh.tri_offset + (rg_uint)(~n->left), n->left_count, instance, merged, tmin,
+    int hl = rg_intersect_box_enter(r, n.l_lo, n.l_hi, tmin, hit->t, &tl);
+    int hr = rg_intersect_box_enter(r, n.r_lo, n.r_hi, tmin, hit->t, &tr);
+    if (hl && n.left < 0) {
+      if (rg_test_triangles(s, r, mesh.tri_offset + (rg_uint)(~n.left), n.left_count, instance, merged, tmin,
                             any_hit, hit))
         return 1;
       hl = 0;
     }
-    if (hr && n->right < 0) {
-      if (rg_test_triangles(s, r, mesh.tri_offset + (rg_uint)(~n->right), n->right_count, instance, merged, tmin,
+    if (hr && n.right < 0) {
+      if (rg_test_triangles(s, r, mesh.tri_offset + (rg_uint)(~n.right), n.right_count, instance, merged, tmin,
                             any_hit, hit))
         return 1;
       hr = 0;
     }
-    if (!rg_ordered_next(n->left, n->right, hl, hr, tl, tr, hit->t, stack_node, stack_t, &sp, &cur)) return 0;
+    if (!rg_ordered_next(n.left, n.right, hl, hr, tl, tr, hit->t, stack_node, stack_t, &sp, &cur)) return 0;
   }
 }
 
@@ -180,20 +260,20 @@ RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 
   int sp = 0;
   int cur = 0;
   for (;;) {
-    RG_GLOBAL const RgBvhPair* n = s->top2 + cur;
+    RgPairView n = rg_load_pair(s->top2 + cur);
     float tl, tr;
-    int hl = rg_pair_left(n, &world, tmin, hit.t, &tl);
-    int hr = rg_pair_right(n, &world, tmin, hit.t, &tr);
-    if (hl && n->left < 0) {
-      if (rg_trace_instances(s, org, dir, &world, (rg_uint)(~n->left), n->left_count, tmin, any_hit, &hit)) return hit;
+    int hl = rg_intersect_box_enter(&world, n.l_lo, n.l_hi, tmin, hit.t, &tl);
+    int hr = rg_intersect_box_enter(&world, n.r_lo, n.r_hi, tmin, hit.t, &tr);
+    if (hl && n.left < 0) {
+      if (rg_trace_instances(s, org, dir, &world, (rg_uint)(~n.left), n.left_count, tmin, any_hit, &hit)) return hit;
       hl = 0;
     }
-    if (hr && n->right < 0) {
-      if (rg_trace_instances(s, org, dir, &world, (rg_uint)(~n->right), n->right_count, tmin, any_hit, &hit))
+    if (hr && n.right < 0) {
+      if (rg_trace_instances(s, org, dir, &world, (rg_uint)(~n.right), n.right_count, tmin, any_hit, &hit))
         return hit;
       hr = 0;
     }
-    if (!rg_ordered_next(n->left, n->right, hl, hr, tl, tr, hit.t, stack_node, stack_t, &sp, &cur)) break;
+    if (!rg_ordered_next(n.left, n.right, hl, hr, tl, tr, hit.t, stack_node, stack_t, &sp, &cur)) break;
   }
   if (hit.triangle == RG_INVALID_ID) hit.t = RG_INFINITY;
   return hit;
@@ -207,16 +287,16 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
   RgRayPre world = rg_ray_prepare(org, dir);
   rg_uint i = 0u;
   while (i < s->top_count) {
-    RG_GLOBAL const RgBvhNode* node = s->top + i;
-    if (!rg_intersect_node(&world, node, tmin, hit.t)) {
-      i = (rg_uint)node->escape;
+    RgNodeView node = rg_load_node(s->top + i);
+    if (!rg_intersect_box(&world, node.lo, node.hi, tmin, hit.t)) {
+      i = (rg_uint)node.escape;
       continue;
     }
-    if (node->payload == RG_INNER_NODE) {
+    if (node.payload == RG_INNER_NODE) {
       ++i;
       continue;
     }
-    rg_uint instance = (rg_uint)node->payload;
+    rg_uint instance = (rg_uint)node.payload;
     RG_GLOBAL const RgInstance* inst = s->instances + instance;
     RgRayPre object_ray = world;
     if ((inst->flags & RG_INSTANCE_IDENTITY) == 0u)
@@ -228,22 +308,22 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
     } else {
       rg_uint j = 0u;
       while (j < mesh.node_count) {
-        RG_GLOBAL const RgBvhNode* bn = s->bottom + mesh.node_offset + j;
-        if (!rg_intersect_node(&object_ray, bn, tmin, hit.t)) {
-          j = (rg_uint)bn->escape;
+        RgNodeView bn = rg_load_node(s->bottom + mesh.node_offset + j);
+        if (!rg_intersect_box(&object_ray, bn.lo, bn.hi, tmin, hit.t)) {
+          j = (rg_uint)bn.escape;
           continue;
         }
-        if (bn->payload == RG_INNER_NODE) {
+        if (bn.payload == RG_INNER_NODE) {
           ++j;
           continue;
         }
-        rg_uint first = mesh.tri_offset + ((rg_uint)bn->payload >> RG_LEAF_COUNT_BITS);
-        rg_uint count = (rg_uint)bn->payload & (rg_uint)RG_LEAF_MAX_TRIS;
+        rg_uint first = mesh.tri_offset + ((rg_uint)bn.payload >> RG_LEAF_COUNT_BITS);
+        rg_uint count = (rg_uint)bn.payload & (rg_uint)RG_LEAF_MAX_TRIS;
         if (rg_test_triangles(s, &object_ray, first, count, instance, 0, tmin, any_hit, &hit)) return hit;
-        j = (rg_uint)bn->escape;
+        j = (rg_uint)bn.escape;
       }
     }
-    i = (rg_uint)node->escape;
+    i = (rg_uint)node.escape;
   }
   if (hit.triangle == RG_INVALID_ID) hit.t = RG_INFINITY;
   return hit;
