@@ -35,4 +35,11 @@ if [ -n "${TINYBVH_GIT:-}" ]; then
   git --git-dir="$TINYBVH_GIT" archive --format=tar HEAD tiny_bvh.h tiny_ocl.h tiny_bvh_speedtest.cpp traverse.cl \
     tools.cl traverse_bvh2.cl traverse_bvh4.cl traverse_cwbvh.cl traverse_tlas.cl | gzip >"$out/peer/tinybvh_src.tar.gz"
 fi
+# A/B runs: the kernels of an earlier commit named by RG_AB_REF, timed through
+# RENDERGIRL_KERNEL_DIR beside the embedded ones in the same call.
+if [ -n "${RG_AB_REF:-}" ]; then
+  mkdir -p "$out/ab"
+  git -C "$root" archive --format=tar "$RG_AB_REF" kernels | tar -x -C "$out/ab"
+  git -C "$root" rev-parse --short "$RG_AB_REF" >"$out/ab/REF"
+fi
 du -sh "$out"

@@ -22,7 +22,7 @@ export RG_TEST_SOURCE_DIR="$root" RENDERGIRL_CACHE_DIR="$root/.rgcache"
 rg="$d/bin/rendergirl"
 { nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv; "$rg" devices; } 2>&1 | tee "$out/devices.txt"
 
-if [ "$what" = tests ] || [ "$what" = all ] || [ "$what" = peer+tests ]; then
+if [[ "$what" == *tests* ]] || [ "$what" = all ]; then
   RG_TEST_DEVICE=gpu "$d/bin/rg_device_tests" --gtest_brief=1 >"$out/device_tests_gpu.log" 2>&1
   echo "device tests on GPU: rc=$?"; tail -3 "$out/device_tests_gpu.log"
   RG_TEST_DEVICE=gpu "$d/bin/rg_render_tests" --gtest_filter='-ConsoleCli.*' --gtest_brief=1 >"$out/render_tests_gpu.log" 2>&1
@@ -69,7 +69,49 @@ for line in open(sys.argv[1]):
 PY
 fi
 
-if [ "$what" = peer ] || [ "$what" = all ] || [ "$what" = peer+tests ]; then
+if [[ "$what" == *ab* ]] && [ -d "$d/ab/kernels" ]; then
+  # The embedded kernels against those of commit $(cat .device/ab/REF), interleaved
+  # rounds so clock drift falls on both; one JSON row per run, tagged.
+  sponza="$shared/crytek_sponza/sponza.obj"
+  cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
+  tcam="--camera-pos -152.4,215,25.4 --camera-target -69.8,171.2,-10.2 --fov 43.6"
+  ab="$out/ab.jsonl"; : >"$ab"
+  for round in 1 2 3; do
+    for variant in head ref; do
+      for cfg in "ordered 1920 1080 $cam" "sah 1920 1080 $cam" "ordered 3840 2160 $cam" "ordered 1600 1280 $tcam"; do
+        set -- $cfg; bvh=$1 w=$2 h=$3; shift 3
+        if [ $variant = ref ]; then export RENDERGIRL_KERNEL_DIR="$d/ab/kernels"; else unset RENDERGIRL_KERNEL_DIR; fi
+        "$rg" bench "$sponza" "$@" --width $w --height $h --bvh $bvh --device gpu --repeat 7 --trace-only 2>>"$out/ab.err" |
+          python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['variant']='$variant'; print(json.dumps(r))" >>"$ab"
+      done
+    done
+  done
+  unset RENDERGIRL_KERNEL_DIR
+  python3 - "$ab" "$(cat "$d/ab/REF")" <<'PY'
+import json, sys, statistics
+rows = [json.loads(l) for l in open(sys.argv[1])]
+keys = sorted({(r['bvh'], r['width'], r['height'], r['camera_pos'] if 'camera_pos' in r else '') for r in rows}, key=str)
+for k in keys:
+    med = {}
+    for v in ('head', 'ref'):
+        xs = [r['primary_rays_per_s'] for r in rows if r['variant'] == v and (r['bvh'], r['width'], r['height'], r.get('camera_pos', '')) == k]
+        med[v] = statistics.median(xs) if xs else float('nan')
+    print(f"A/B {k[0]:7s} {k[1]}x{k[2]}: head {med['head']/1e9:.3f} G rays/s, ref {sys.argv[2]} {med['ref']/1e9:.3f} G rays/s, ratio {med['head']/med['ref']:.3f}")
+PY
+  # Shaded end to end with the embedded kernels: total against kernel time.
+  for size in "1920 1080" "3840 2160"; do
+    set -- $size
+    "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh ordered --device gpu --repeat 5 --light sun:-0.3,-1,-0.2 \
+      >>"$out/shaded.jsonl" 2>>"$out/ab.err"
+  done
+  python3 -c "
+import json
+for l in open('$out/shaded.jsonl'):
+    r = json.loads(l); print('shaded', r['width'], r['height'], 'kernel', round(r['kernel_ms_median'], 2), 'ms total', round(r['total_ms_median'], 2), 'ms', {k: v for k, v in r.items() if k.endswith('_ms_median') or k.endswith('_ms')})
+"
+fi
+
+if [ "$what" = peer ] || [[ "$what" == *peer* ]] || [ "$what" = all ] || [ "$what" = peer+tests ]; then
   bash "$root/scripts/peer_tinybvh.sh" "$root/../shared/scenes/crytek_sponza/sponza.obj" "$out" 2>&1 | grep -E "MRays|BVH_GPU|CWBVH|gpu4|Loading|converted|failed|Validation" | head -20
 fi
 
@@ -82,7 +124,7 @@ if [ "$what" = paper ] || [ "$what" = all ]; then
   done
 fi
 
-if [ "$what" = profile ] || [ "$what" = all ]; then
+if [[ "$what" == *profile* ]] || [ "$what" = all ]; then
   # What bounds the trace kernel: Nsight Compute's summary sections, if it profiles OpenCL here.
   sponza="$shared/crytek_sponza/sponza.obj"
   for bvh in ordered sah; do
