@@ -21,20 +21,9 @@ namespace rg::wx {
 /// The application object.
 class App : public wxApp {
  public:
+  explicit App(CommandLine commandLine) : m_commandLine(std::move(commandLine)) {}
+
   bool OnInit() override {
-    std::vector<std::string> args;
-    for (int i = 1; i < argc; ++i) args.emplace_back(argv[i].utf8_str());
-    try {
-      m_commandLine = ParseCommandLine(args);
-    } catch (const Error& e) {
-      std::fprintf(stderr, "error: %s\n", e.what());
-      m_exitCode = 1;
-      return false;
-    }
-    if (m_commandLine.help) {
-      std::fputs(Usage().c_str(), stdout);
-      return false;
-    }
     SetAppName("rendergirl-wx");
     SetVendorName("RenderGirl");
     wxInitAllImageHandlers();
@@ -91,4 +80,21 @@ class App : public wxApp {
 
 }  // namespace rg::wx
 
-wxIMPLEMENT_APP(rg::wx::App);
+int main(int argc, char** argv) {
+  // The command line is read before wx starts, so --help and a bad option
+  // exit 0 and 1 as the console does, without opening a window.
+  std::vector<std::string> args(argv + 1, argv + argc);
+  rg::wx::CommandLine commandLine;
+  try {
+    commandLine = rg::wx::ParseCommandLine(args);
+  } catch (const rg::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  if (commandLine.help) {
+    std::fputs(rg::wx::Usage().c_str(), stdout);
+    return 0;
+  }
+  wxApp::SetInstance(new rg::wx::App(std::move(commandLine)));
+  return wxEntry(argc, argv);
+}

@@ -207,8 +207,10 @@ void MainFrame::BuildControls() {
   Row(grid, p, "Field of view", m_fov);
   m_frameButton = new wxButton(p, wxID_ANY, "Frame scene");
   camera->Add(m_frameButton, 0, wxALL, 4);
-  camera->Add(new wxStaticText(p, wxID_ANY, "Preview: drag to orbit, Shift/right drag to pan, wheel to zoom"), 0,
-              wxALL, 4);
+  auto* hint = new wxStaticText(p, wxID_ANY, "On the picture: drag to orbit, Shift+drag or right drag to pan, wheel "
+                                              "or Ctrl+drag to zoom.");
+  hint->Wrap(320);
+  camera->Add(hint, 0, wxALL, 4);
   sideSizer->Add(camera, 0, wxEXPAND | wxALL, 4);
 
   auto* light = Group(side, "Light and world", grid);
@@ -254,20 +256,26 @@ void MainFrame::BuildControls() {
   Row(grid, p, "Device", m_device);
   sideSizer->Add(settings, 0, wxEXPAND | wxALL, 4);
 
+  side->SetSizer(sideSizer);
+  side->FitInside();
+
+  // The actions stay in view below the scrolled settings.
+  auto* actions = new wxBoxSizer(wxVERTICAL);
   auto* buttons = new wxBoxSizer(wxHORIZONTAL);
-  m_renderButton = new wxButton(side, wxID_ANY, "Render");
-  m_cancelButton = new wxButton(side, wxID_ANY, "Cancel");
-  m_saveButton = new wxButton(side, wxID_ANY, "Save image...");
+  m_renderButton = new wxButton(root, wxID_ANY, "Render");
+  m_cancelButton = new wxButton(root, wxID_ANY, "Cancel");
+  m_saveButton = new wxButton(root, wxID_ANY, "Save image...");
   buttons->Add(m_renderButton, 1, wxRIGHT, 4);
   buttons->Add(m_cancelButton, 1, wxRIGHT, 4);
   buttons->Add(m_saveButton, 1);
-  sideSizer->Add(buttons, 0, wxEXPAND | wxALL, 4);
-  m_gauge = new wxGauge(side, wxID_ANY, kGaugeRange);
-  m_elapsed = new wxStaticText(side, wxID_ANY, "Idle");
-  sideSizer->Add(m_gauge, 0, wxEXPAND | wxLEFT | wxRIGHT, 8);
-  sideSizer->Add(m_elapsed, 0, wxEXPAND | wxALL, 8);
-  side->SetSizer(sideSizer);
-  side->FitInside();
+  actions->Add(buttons, 0, wxEXPAND | wxALL, 4);
+  m_gauge = new wxGauge(root, wxID_ANY, kGaugeRange);
+  m_elapsed = new wxStaticText(root, wxID_ANY, "Idle");
+  actions->Add(m_gauge, 0, wxEXPAND | wxLEFT | wxRIGHT, 8);
+  actions->Add(m_elapsed, 0, wxEXPAND | wxALL, 8);
+  auto* left = new wxBoxSizer(wxVERTICAL);
+  left->Add(side, 1, wxEXPAND);
+  left->Add(actions, 0, wxEXPAND);
 
   auto* right = new wxBoxSizer(wxVERTICAL);
   m_view = new ImageView(root, [this](const CameraMove& move) { OnCameraMove(move); });
@@ -276,7 +284,7 @@ void MainFrame::BuildControls() {
   right->Add(m_view, 1, wxEXPAND);
   right->Add(m_log, 0, wxEXPAND | wxTOP, 4);
   auto* top = new wxBoxSizer(wxHORIZONTAL);
-  top->Add(side, 0, wxEXPAND);
+  top->Add(left, 0, wxEXPAND);
   top->Add(right, 1, wxEXPAND | wxALL, 4);
   root->SetSizer(top);
 
