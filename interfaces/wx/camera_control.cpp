@@ -48,7 +48,7 @@ Camera Orbit(const Camera& camera, float yawDeg, float pitchDeg) {
   const float lo = 1.0f * kDegToRad, hi = 179.0f * kDegToRad;
   const float wanted = std::clamp(current - pitchDeg * kDegToRad, lo, hi);
   Vec3 right = Cross(up, dir);
-  if (Length(right) > 1e-6f) dir = Rotate(dir, Normalize(right), current - wanted);
+  if (Length(right) > 1e-6f) dir = Rotate(dir, Normalize(right), wanted - current);
   Camera out = camera;
   out.position = camera.target + dir * distance;
   return out;

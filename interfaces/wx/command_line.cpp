@@ -8,13 +8,14 @@
 #include <algorithm>
 #include <array>
 #include <cstdlib>
+#include <filesystem>
 #include <string_view>
 
 namespace rg::wx {
 namespace {
 
-constexpr std::array<std::string_view, 17> kValueOptions = {
-    "open", "save", "screenshot", "width", "height", "spp", "max-depth", "bvh", "device",
+constexpr std::array<std::string_view, 20> kValueOptions = {
+    "orbit", "pan", "zoom", "open", "save", "screenshot", "width", "height", "spp", "max-depth", "bvh", "device",
     "camera-pos", "camera-target", "camera-up", "fov", "light-pos", "light-color", "light-intensity", "world"};
 constexpr std::array<std::string_view, 5> kFlagSteps = {"render", "start-render", "cancel", "frame", "auto-intensity"};
 
@@ -65,6 +66,9 @@ matching control of the window would (a scripted session):
   --device INDEX|NAME|gpu|cpu
   --camera-pos X,Y,Z --camera-target X,Y,Z --camera-up X,Y,Z --fov DEGREES
   --frame                 frame the scene (the "Frame scene" button)
+  --orbit DX,DY           drag on the picture by DX, DY pixels (as the mouse does)
+  --pan DX,DY             Shift+drag on the picture by DX, DY pixels
+  --zoom STEPS            turn the mouse wheel by STEPS notches (negative: away)
   --light-pos X,Y,Z --light-color R,G,B (linear)
   --light-intensity I     (turns automatic intensity off)   --auto-intensity
   --world R,G,B           background and ambient colour (linear)
@@ -81,11 +85,10 @@ Errors are shown in a dialog and printed to stderr as "error: ..." lines.
 }
 
 std::string DefaultConfigPath() {
-  std::string base;
+  std::filesystem::path base = ".";
   if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) base = xdg;
-  else if (const char* home = std::getenv("HOME"); home && *home) base = std::string(home) + "/.config";
-  else base = ".";
-  return base + "/rendergirl/rendergirl-wx.ini";
+  else if (const char* home = std::getenv("HOME"); home && *home) base = std::filesystem::path(home) / ".config";
+  return (base / "rendergirl" / "rendergirl-wx.ini").string();
 }
 
 }  // namespace rg::wx

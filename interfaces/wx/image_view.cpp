@@ -69,15 +69,34 @@ void ImageView::OnPaint(wxPaintEvent&) {
   }
 }
 
+CameraMove ImageView::DragMove(int dx, int dy, bool pan) const {
+  CameraMove move;
+  if (pan) {
+    move.kind = CameraMove::Kind::Pan;
+    move.dx = static_cast<float>(dx);
+    move.dy = static_cast<float>(dy);
+    const wxRect rect = ImageRect();
+    move.imageHeight = static_cast<float>(rect.height > 0 ? rect.height : std::max(1, GetClientSize().y));
+  } else {
+    move.kind = CameraMove::Kind::Orbit;
+    move.dx = static_cast<float>(dx) * kOrbitDegreesPerPixel;
+    move.dy = static_cast<float>(dy) * kOrbitDegreesPerPixel;
+  }
+  return move;
+}
+
+CameraMove ImageView::WheelMove(float notches) {
+  CameraMove move;
+  move.kind = CameraMove::Kind::Zoom;
+  move.dy = notches;
+  return move;
+}
+
 void ImageView::OnMouse(wxMouseEvent& event) {
   const wxPoint pos = event.GetPosition();
   if (event.GetEventType() == wxEVT_MOUSEWHEEL) {
-    if (event.GetWheelDelta() > 0 && m_onMove) {
-      CameraMove move;
-      move.kind = CameraMove::Kind::Zoom;
-      move.dy = static_cast<float>(event.GetWheelRotation()) / static_cast<float>(event.GetWheelDelta());
-      m_onMove(move);
-    }
+    if (event.GetWheelDelta() > 0 && m_onMove)
+      m_onMove(WheelMove(static_cast<float>(event.GetWheelRotation()) / static_cast<float>(event.GetWheelDelta())));
     return;
   }
   if (event.ButtonDown()) {
@@ -96,22 +115,12 @@ void ImageView::OnMouse(wxMouseEvent& event) {
   const wxPoint delta = pos - m_last;
   m_last = pos;
   if (delta.x == 0 && delta.y == 0) return;
-  CameraMove move;
-  const bool pan = event.MiddleIsDown() || event.RightIsDown() || (event.LeftIsDown() && event.ShiftDown());
-  if (pan) {
-    move.kind = CameraMove::Kind::Pan;
-    move.dx = static_cast<float>(delta.x);
-    move.dy = static_cast<float>(delta.y);
-    const wxRect rect = ImageRect();
-    move.imageHeight = static_cast<float>(rect.height > 0 ? rect.height : GetClientSize().y);
-  } else if (event.LeftIsDown() && event.ControlDown()) {
-    move.kind = CameraMove::Kind::Zoom;
-    move.dy = -static_cast<float>(delta.y) / 20.0f;
-  } else {
-    move.kind = CameraMove::Kind::Orbit;
-    move.dx = static_cast<float>(delta.x) * kOrbitDegreesPerPixel;
-    move.dy = static_cast<float>(delta.y) * kOrbitDegreesPerPixel;
+  if (event.LeftIsDown() && event.ControlDown()) {
+    m_onMove(WheelMove(-static_cast<float>(delta.y) / 20.0f));
+    return;
   }
+  const bool pan = event.MiddleIsDown() || event.RightIsDown() || (event.LeftIsDown() && event.ShiftDown());
+  CameraMove move = DragMove(delta.x, delta.y, pan);
   m_onMove(move);
 }
 

@@ -30,6 +30,10 @@ class ImageView : public wxPanel {
   bool HasImage() const { return m_image.IsOk(); }
   /// Where the image is drawn, in client coordinates.
   wxRect ImageRect() const;
+  /// The move a drag of (dx, dy) pixels makes: a pan with `pan`, else an orbit.
+  CameraMove DragMove(int dx, int dy, bool pan) const;
+  /// The move of `notches` turns of the mouse wheel.
+  static CameraMove WheelMove(float notches);
 
  private:
   void OnPaint(wxPaintEvent& event);

@@ -835,6 +835,17 @@ void MainFrame::ApplyStep(const ScriptStep& step) {
     m_wait = Wait::Screenshot;
   } else if (o == "frame") {
     FrameScene();
+  } else if (o == "orbit" || o == "pan") {
+    // The mouse handler's own path: a drag of (dx, dy) pixels on the picture.
+    const size_t comma = v.find(',');
+    if (comma == std::string::npos) throw Error(fmt::format("--{}: expected DX,DY but got '{}'", o, v));
+    const long dx = ParseInteger(o, v.substr(0, comma), -100000, 100000);
+    const long dy = ParseInteger(o, v.substr(comma + 1), -100000, 100000);
+    if (!m_sceneLoaded) throw Error("--" + o + ": open a scene first");
+    OnCameraMove(m_view->DragMove(static_cast<int>(dx), static_cast<int>(dy), o == "pan"));
+  } else if (o == "zoom") {
+    if (!m_sceneLoaded) throw Error("--zoom: open a scene first");
+    OnCameraMove(ImageView::WheelMove(static_cast<float>(ParseNumber(o, v, -100.0, 100.0))));
   } else if (o == "width") {
     m_width->SetValue(ParseInteger(o, v, 1, 16384));
     RequestPreview();

@@ -14,15 +14,19 @@ endif()
 find_package(wxWidgets 3.2 REQUIRED COMPONENTS core base)
 include(${wxWidgets_USE_FILE})
 
-add_executable(rg_gui_tests gui_app_test.cpp)
+# camera_control.cpp is the app's pure camera math, tested here without a display.
+add_executable(rg_gui_tests gui_app_test.cpp ${PROJECT_SOURCE_DIR}/interfaces/wx/camera_control.cpp)
+target_include_directories(rg_gui_tests PRIVATE ${PROJECT_SOURCE_DIR}/interfaces/wx)
 target_link_libraries(rg_gui_tests PRIVATE rg_test_support GTest::gtest_main ${wxWidgets_LIBRARIES})
 target_compile_definitions(rg_gui_tests PRIVATE RG_WX_APP_PATH="$<TARGET_FILE:rendergirl-wx>")
 add_dependencies(rg_gui_tests rendergirl-wx rendergirl)
 
 # A 24-bit screen (xvfb-run's default is 8-bit) large enough for the window.
-foreach(suite WxSession WxErrors WxSettings WxCancel)
+foreach(suite WxSession WxErrors WxSettings WxCancel WxMouse)
   add_test(NAME gui_${suite}
     COMMAND ${RG_XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:rg_gui_tests> --gtest_filter=${suite}.*
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(gui_${suite} PROPERTIES LABELS gui TIMEOUT 120)
 endforeach()
+add_test(NAME gui_WxCamera COMMAND rg_gui_tests --gtest_filter=WxCamera.*)
+set_tests_properties(gui_WxCamera PROPERTIES LABELS gui)

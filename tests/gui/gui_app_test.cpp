@@ -7,6 +7,9 @@
 #include <rendergirl/frame.h>
 #include <rendergirl/image_io.h>
 
+#include <rendergirl/error.h>
+
+#include "camera_control.h"
 #include "support/image_compare.h"
 #include "support/test_paths.h"
 
@@ -339,6 +342,100 @@ TEST(WxCancel, CancelledRenderKeepsThePreviousImage) {
   EXPECT_NE(r.err.find("render cancelled; the previous image is kept"), std::string::npos) << r.err;
   Frame kept = ReadPng(dir + "/kept.png");
   ExpectMatchesConsole(kept, ReadPng(ConsoleRender(dir, ".png")));
+}
+
+// The mouse's camera moves, driven through the picture's own drag and wheel
+// handling (--orbit and --zoom are a drag and wheel notches on the picture).
+TEST(WxMouse, OrbitAndZoomMoveTheCameraAsDocumented) {
+  const std::string dir = test::TempDir("gui_mouse_" + std::to_string(getpid()));
+  // 75 px right is 30 degrees about the up axis, the camera swinging to +X
+  // (the scene turns with the mouse); 2 notches bring it to 0.85^2 of the distance.
+  Result r = RunApp("--open " + Cornell() + " " + kSize + " " + kView + " " + kAppLight +
+                        " --orbit 75,0 --zoom 2 --render --save " + Quote(dir + "/moved.png") + " --quit-after",
+                    dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const double distance = 800.0 * 0.85 * 0.85;
+  const double x = 278.0 + distance * 0.5, z = -distance * std::sqrt(3.0) / 2.0;
+  const std::string expected = dir + "/expected.png";
+  ASSERT_EQ(RunProgram(RG_CONSOLE_PATH, "render " + Cornell() + " -o " + Quote(expected) + " " + kSize +
+                                            " --camera-pos " + std::to_string(x) + ",273," + std::to_string(z) +
+                                            " --camera-target 278,273,0 --fov 39 " + kConsoleLight, dir)
+                .code,
+            0);
+  const Frame moved = ReadPng(dir + "/moved.png");
+  // The reference tests' budget (docs/TESTING.md): the printed position rounds
+  // the camera's last bits, which may flip a pixel centre on an edge.
+  test::ImageDiff d = test::CompareImages(moved, ReadPng(expected), 0.1);
+  EXPECT_LE(d.rmse, 0.01);
+  EXPECT_LE(d.fractionOver, 0.005);
+  // And the move is no small change: the unmoved view is far from it.
+  test::ImageDiff fromStart = test::CompareImages(moved, ReadPng(ConsoleRender(dir, ".png")), 0.1);
+  EXPECT_GT(fromStart.rmse, 0.05);
+}
+
+TEST(WxMouse, PanMovesPositionAndTargetTogether) {
+  const std::string dir = test::TempDir("gui_pan_" + std::to_string(getpid()));
+  // 16 px of a 120 px tall picture at fov 39 and distance 800: the view slides
+  // 16 * 2 * 800 * tan(19.5 deg) / 120 world units along the camera's right (-X).
+  Result r = RunApp("--open " + Cornell() + " " + kSize + " " + kView + " " + kAppLight + " --render --pan 16,0" +
+                        " --render --save " + Quote(dir + "/panned.png") + " --quit-after",
+                    dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const double shift = 16.0 * 2.0 * 800.0 * std::tan(19.5 * 3.14159265358979 / 180.0) / 120.0;
+  const std::string x = std::to_string(278.0 + shift);
+  const std::string expected = dir + "/expected.png";
+  ASSERT_EQ(RunProgram(RG_CONSOLE_PATH, "render " + Cornell() + " -o " + Quote(expected) + " " + kSize +
+                                            " --camera-pos " + x + ",273,-800 --camera-target " + x +
+                                            ",273,0 --fov 39 " + kConsoleLight, dir)
+                .code,
+            0);
+  test::ImageDiff d = test::CompareImages(ReadPng(dir + "/panned.png"), ReadPng(expected), 0.1);
+  EXPECT_LE(d.rmse, 0.01);
+  EXPECT_LE(d.fractionOver, 0.005);
+}
+
+TEST(WxCamera, OrbitKeepsTargetAndDistanceAndStopsAtThePole) {
+  Camera c;
+  c.position = {0, 0, 10};
+  c.target = {0, 0, 0};
+  Camera o = wx::Orbit(c, 90.0f, 0.0f);
+  EXPECT_NEAR(o.position.x, -10.0f, 1e-4f);
+  EXPECT_NEAR(o.position.z, 0.0f, 1e-4f);
+  EXPECT_NEAR(Length(o.position - o.target), 10.0f, 1e-4f);
+  // A drag down (positive pitch) raises the camera to look down on the target.
+  Camera tilted = wx::Orbit(c, 0.0f, 30.0f);
+  EXPECT_NEAR(tilted.position.y, 5.0f, 1e-3f);
+  EXPECT_NEAR(tilted.position.z, 10.0f * std::sqrt(3.0f) / 2.0f, 1e-3f);
+  // A huge pitch stops 1 degree short of straight above, so the view never flips.
+  Camera up = wx::Orbit(c, 0.0f, 500.0f);
+  const float angle = std::acos(Dot(Normalize(up.position), Vec3{0, 1, 0})) * 180.0f / 3.14159265f;
+  EXPECT_NEAR(angle, 1.0f, 1e-2f);
+  EXPECT_NEAR(Length(up.position), 10.0f, 1e-3f);
+}
+
+TEST(WxCamera, ZoomNeverReachesTheTarget) {
+  Camera c;
+  c.position = {0, 0, 10};
+  Camera z = wx::Zoom(c, 2.0f);
+  EXPECT_NEAR(z.position.z, 10.0f * 0.85f * 0.85f, 1e-4f);
+  Camera far = wx::Zoom(c, -1.0f);
+  EXPECT_NEAR(far.position.z, 10.0f / 0.85f, 1e-4f);
+  Camera close = wx::Zoom(c, 1000.0f);
+  EXPECT_GT(Length(close.position - close.target), 0.0f);
+}
+
+TEST(WxCamera, ParseVec3NamesTheFieldAndValue) {
+  Vec3 v = wx::ParseVec3("Camera position", " 1.5, -2 ,3e2");
+  EXPECT_EQ(v, (Vec3{1.5f, -2.0f, 300.0f}));
+  for (const char* bad : {"1,2", "1,2,3,4", "1,x,3", "1,,3", "1,2,inf", "1,2,3,"}) {
+    try {
+      wx::ParseVec3("Camera position", bad);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("Camera position"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace
