@@ -22,9 +22,12 @@ target_compile_definitions(rg_gui_tests PRIVATE RG_WX_APP_PATH="$<TARGET_FILE:re
 add_dependencies(rg_gui_tests rendergirl-wx rendergirl)
 
 # A 24-bit screen (xvfb-run's default is 8-bit) large enough for the window.
+# Each test names its own X authority file: xvfb-run then makes no temporary
+# folder of its own, whose removal at exit can fail and turn a pass into exit 5.
 foreach(suite WxSession WxErrors WxSettings WxCancel WxMouse)
   add_test(NAME gui_${suite}
-    COMMAND ${RG_XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:rg_gui_tests> --gtest_filter=${suite}.*
+    COMMAND ${RG_XVFB_RUN} -a -f ${CMAKE_CURRENT_BINARY_DIR}/xauthority_${suite} -s "-screen 0 1280x1024x24"
+            $<TARGET_FILE:rg_gui_tests> --gtest_filter=${suite}.*
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(gui_${suite} PROPERTIES LABELS gui TIMEOUT 120)
 endforeach()

@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -236,6 +237,8 @@ TEST_F(WxSession, ScreenshotShowsTheRender) {
   EXPECT_GE(shot.GetHeight(), 480);
   // On a 24-bit screen the picture is drawn 1:1 from the same 8-bit pixels.
   Placement p = FindInScreenshot(shot, render, 2);
+  std::printf("render found at (%d, %d) of the %d x %d screenshot, %.2f%% of its pixels matching\n", p.x, p.y,
+              shot.GetWidth(), shot.GetHeight(), 100.0 * p.matching);
   EXPECT_GE(p.matching, 0.99) << "render not found in the window screenshot (best " << p.matching << " at " << p.x
                               << ", " << p.y << ")";
 }
