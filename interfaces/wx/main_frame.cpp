@@ -772,8 +772,8 @@ void MainFrame::ScriptEvent(Wait what) {
     return;
   }
   const bool idle = m_worker->Idle() && !m_rendering && !m_loading;
-  const bool done = m_wait == what || (m_wait == Wait::Progress && what == Wait::Render) ||
-                    (m_wait == Wait::Idle && idle);
+  const bool done = m_wait == Wait::Idle ? idle
+                                         : m_wait == what || (m_wait == Wait::Progress && what == Wait::Render);
   if (!done) return;
   m_wait = Wait::None;
   CallAfter([this] { RunScript(); });
