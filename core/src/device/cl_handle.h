@@ -6,6 +6,8 @@
 
 #include <CL/cl.h>
 
+#include <atomic>
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,13 +20,20 @@ const char* ErrorName(cl_int code);
 /// Throws rg::Error "OpenCL call failed: NAME (code) in CALL" when code != CL_SUCCESS.
 void Check(cl_int code, const char* call);
 
+/// Fault injection for recovery tests: the next `count` Check() calls naming
+/// `call` fail with `code` as if the device had returned it (a lost device
+/// cannot be produced on demand). count 0 disarms.
+void InjectFailure(const char* call, cl_int code, int count = 1);
+
 /// Owns one OpenCL object; releases it exactly once.
 template <typename T, cl_int (*Release)(T)>
 class Handle {
  public:
   Handle() = default;
   /// Takes ownership of an object created with refcount 1.
-  explicit Handle(T object) : m_object(object) {}
+  explicit Handle(T object) : m_object(object) {
+    if (m_object) Counter().fetch_add(1, std::memory_order_relaxed);
+  }
   ~Handle() { Reset(); }
   Handle(const Handle&) = delete;
   Handle& operator=(const Handle&) = delete;
@@ -38,15 +47,24 @@ class Handle {
   }
   /// Releases the object now.
   void Reset() {
-    if (m_object) Release(m_object);
+    if (m_object) {
+      Release(m_object);
+      Counter().fetch_sub(1, std::memory_order_relaxed);
+    }
     m_object = nullptr;
   }
   /// The raw handle (still owned).
   T Get() const { return m_object; }
   /// True when an object is held.
   explicit operator bool() const { return m_object != nullptr; }
+  /// Objects of this type held by handles now, process-wide (leak checks).
+  static int64_t Live() { return Counter().load(std::memory_order_relaxed); }
 
  private:
+  static std::atomic<int64_t>& Counter() {
+    static std::atomic<int64_t> count{0};
+    return count;
+  }
   T m_object = nullptr;
 };
 

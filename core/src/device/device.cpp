@@ -7,7 +7,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
+#include <mutex>
+#include <string>
 
 namespace rg {
 namespace cl {
@@ -60,7 +63,41 @@ const char* ErrorName(cl_int code) {
   }
 }
 
+namespace {
+
+struct Injection {
+  std::mutex mutex;
+  std::string call;
+  cl_int code = CL_SUCCESS;
+  int remaining = 0;
+  std::atomic<bool> armed{false};
+};
+
+Injection& Injected() {
+  static Injection injection;
+  return injection;
+}
+
+}  // namespace
+
+void InjectFailure(const char* call, cl_int code, int count) {
+  Injection& i = Injected();
+  std::lock_guard lock(i.mutex);
+  i.call = call ? call : "";
+  i.code = code;
+  i.remaining = count;
+  i.armed.store(count > 0);
+}
+
 void Check(cl_int code, const char* call) {
+  if (Injected().armed.load(std::memory_order_relaxed)) {
+    Injection& i = Injected();
+    std::lock_guard lock(i.mutex);
+    if (i.remaining > 0 && i.call == call) {
+      code = i.code;
+      i.armed.store(--i.remaining > 0);
+    }
+  }
   if (code == CL_SUCCESS) return;
   throw Error(fmt::format("OpenCL call failed: {} ({}) in {}", ErrorName(code), code, call), code, call);
 }
