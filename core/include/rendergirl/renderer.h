@@ -52,9 +52,17 @@ class Renderer {
   void Shutdown();
   /// True when the last Open() loaded its program from the on-disk cache.
   bool KernelsFromCache() const;
+  /// Treats the device as having at most `bytes` of memory and of single
+  /// allocation (0, the default: what the device reports); kept across Open().
+  /// Work over it is refused with a message naming the sizes before anything
+  /// is allocated.
+  void SetMemoryLimit(uint64_t bytes);
 
-  /// Renders the snapshot. Checks settings before allocating anything. On
-  /// Cancel() returns the samples finished so far with Frame::complete false.
+  /// Renders the snapshot. Checks settings and memory needs before allocating
+  /// anything. On Cancel() returns the samples finished so far with
+  /// Frame::complete false. When an OpenCL call fails (rg::Error::ClCode() is
+  /// not 0, e.g. a lost device) every OpenCL object is released and IsOpen()
+  /// turns false: Open() again to go on. Trace() and TimeTraceOnly() do the same.
   Frame Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                const ProgressFn& progress = {});
   /// Closest (or any, with anyHit) hits of arbitrary rays; for tests and benchmarks.

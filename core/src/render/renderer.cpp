@@ -71,6 +71,24 @@ uint64_t SnapshotKey(const SceneSnapshot& s) {
 
 std::string MiB(uint64_t bytes) { return fmt::format("{:.1f} MiB", static_cast<double>(bytes) / (1024.0 * 1024.0)); }
 
+// An OpenCL failure in the middle of work (a lost device, a kernel that
+// faulted, an allocation the driver refused) may leave the context and queue
+// unusable; everything is released so that the next Open() starts clean,
+// and the error goes on to the caller. Errors of ours (bad settings, a
+// refused size) leave the device open.
+template <typename F>
+auto ReleaseOnDeviceError(Renderer& renderer, F&& work) -> decltype(work()) {
+  try {
+    return work();
+  } catch (const Error& e) {
+    if (e.ClCode() != 0) {
+      LogWarning("OpenCL failed during work ({}); the device is released and must be reopened", e.what());
+      renderer.Shutdown();
+    }
+    throw;
+  }
+}
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -82,6 +100,7 @@ struct Renderer::Impl {
   cl::Kernel render, aov, traceCamera, traceRays, probe;
   std::atomic<bool> cancel{false};
   bool fromCache = false;
+  uint64_t memoryLimit = 0;  // SetMemoryLimit; 0 = as reported
   RenderStats stats;
 
   struct SceneBuffers {
@@ -101,10 +120,17 @@ struct Renderer::Impl {
     return k;
   }
 
+  static uint64_t Capped(uint64_t reported, uint64_t limit) {
+    if (limit == 0) return reported;
+    return reported == 0 ? limit : std::min(reported, limit);
+  }
+  uint64_t GlobalBytes() const { return Capped(info.globalMemoryBytes, memoryLimit); }
+  uint64_t MaxAllocBytes() const { return Capped(info.maxAllocBytes, memoryLimit); }
+
   cl::Memory CreateBuffer(cl_mem_flags flags, size_t bytes, const void* host = nullptr) {
-    if (bytes > info.maxAllocBytes && info.maxAllocBytes > 0)
+    if (bytes > MaxAllocBytes() && MaxAllocBytes() > 0)
       throw Error(fmt::format("a buffer of {} exceeds the largest allocation {} allows ({})", MiB(bytes), info.name,
-                              MiB(info.maxAllocBytes)));
+                              MiB(MaxAllocBytes())));
     // Zero-length inputs still get a (16-byte, never read) buffer: OpenCL has no empty ones.
     const bool copy = host != nullptr && bytes > 0;
     cl_int err = CL_SUCCESS;
@@ -119,20 +145,44 @@ struct Renderer::Impl {
     return CreateBuffer(CL_MEM_READ_ONLY, v.size() * sizeof(T), v.data());
   }
 
-  void CheckFits(uint64_t sceneBytes, uint64_t frameBytes) const {
+  // Refuses, before anything is allocated, work whose buffers cannot fit:
+  // the sum against the device's memory, the largest single buffer against
+  // its largest allocation.
+  void CheckFits(uint64_t sceneBytes, uint64_t frameBytes, uint64_t largestBuffer) const {
     uint64_t total = sceneBytes + frameBytes;
     // Leave headroom for the driver and the program itself.
-    uint64_t usable = info.globalMemoryBytes / 10 * 9;
-    if (info.globalMemoryBytes > 0 && total > usable)
+    const uint64_t global = GlobalBytes();
+    uint64_t usable = global / 10 * 9;
+    if (global > 0 && total > usable)
       throw Error(fmt::format("scene ({}) and image buffers ({}) need {} but {} has {} of memory", MiB(sceneBytes),
-                              MiB(frameBytes), MiB(total), info.name, MiB(info.globalMemoryBytes)));
+                              MiB(frameBytes), MiB(total), info.name, MiB(global)));
+    if (MaxAllocBytes() > 0 && largestBuffer > MaxAllocBytes())
+      throw Error(fmt::format("a buffer of {} exceeds the largest allocation {} allows ({})", MiB(largestBuffer),
+                              info.name, MiB(MaxAllocBytes())));
   }
 
-  void UploadScene(const SceneSnapshot& s, uint64_t frameBytes) {
+  static uint64_t LargestArray(const SceneSnapshot& s) {
+    uint64_t m = 0;
+    auto take = [&m](const auto& v) { m = std::max<uint64_t>(m, v.size() * sizeof(v[0])); };
+    take(s.topNodes);
+    take(s.bottomNodes);
+    take(s.topPairs);
+    take(s.bottomPairs);
+    take(s.triangles);
+    take(s.meshes);
+    take(s.instances);
+    take(s.faces);
+    take(s.normals);
+    take(s.materials);
+    take(s.lights);
+    return m;
+  }
+
+  void UploadScene(const SceneSnapshot& s, uint64_t frameBytes, uint64_t largestFrameBuffer) {
     auto start = Clock::now();
     uint64_t key = SnapshotKey(s);
     uint64_t bytes = s.SceneBytes() + s.BvhBytes();
-    CheckFits(bytes, frameBytes);
+    CheckFits(bytes, frameBytes, std::max(LargestArray(s), largestFrameBuffer));
     if (scene.valid && scene.key == key) {
       stats.uploadMs = 0.0;
       return;
@@ -309,182 +359,190 @@ void Renderer::OpenDevice(uint32_t index, const DeviceInfo& info) {
 
 bool Renderer::KernelsFromCache() const { return m_impl->fromCache; }
 
+void Renderer::SetMemoryLimit(uint64_t bytes) { m_impl->memoryLimit = bytes; }
+
 void Renderer::Cancel() { m_impl->cancel.store(true); }
 
 const RenderStats& Renderer::LastStats() const { return m_impl->stats; }
 
 Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                        const ProgressFn& progress) {
-  ValidateSettings(settings);
-  RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
-  Impl& d = *m_impl;
-  if (!IsOpen()) throw Error("no OpenCL device is open");
-  d.cancel.store(false);
-  auto start = Clock::now();
-  d.stats = RenderStats{};
+  return ReleaseOnDeviceError(*this, [&]() -> Frame {
+    ValidateSettings(settings);
+    RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
+    Impl& d = *m_impl;
+    if (!IsOpen()) throw Error("no OpenCL device is open");
+    d.cancel.store(false);
+    auto start = Clock::now();
+    d.stats = RenderStats{};
 
-  const uint32_t w = settings.width, h = settings.height;
-  const size_t pixels = static_cast<size_t>(w) * h;
-  const bool wantAov = settings.aovs != kAovNone;
-  uint64_t frameBytes = pixels * 16 + (wantAov ? pixels * (4 + 16 + 4 + 4) : 0);
-  d.UploadScene(snapshot, frameBytes);
+    const uint32_t w = settings.width, h = settings.height;
+    const size_t pixels = static_cast<size_t>(w) * h;
+    const bool wantAov = settings.aovs != kAovNone;
+    uint64_t frameBytes = pixels * 16 + (wantAov ? pixels * (4 + 16 + 4 + 4) : 0);
+    d.UploadScene(snapshot, frameBytes, pixels * 16);
 
-  cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
-  d.Fill(accum.Get(), pixels * 16);
-  cl::Memory counters = d.CreateBuffer(CL_MEM_READ_WRITE, 16);
-  d.Fill(counters.Get(), 16);
-  RgRenderParams params = d.BaseParams(cam, settings);
-  params.count_rays = settings.countRays ? 1u : 0u;
-  uint64_t counted[3] = {0, 0, 0};
+    cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
+    d.Fill(accum.Get(), pixels * 16);
+    cl::Memory counters = d.CreateBuffer(CL_MEM_READ_WRITE, 16);
+    d.Fill(counters.Get(), 16);
+    RgRenderParams params = d.BaseParams(cam, settings);
+    params.count_rays = settings.countRays ? 1u : 0u;
+    uint64_t counted[3] = {0, 0, 0};
 
-  Frame frame;
-  frame.width = w;
-  frame.height = h;
-  std::vector<uint32_t> rowSamples(h, 0);
-  const double totalWork = static_cast<double>(pixels) * settings.spp + (wantAov ? static_cast<double>(pixels) : 0.0);
-  double doneWork = 0.0;
-  auto report = [&] {
-    if (progress) progress(static_cast<float>(std::min(1.0, doneWork / totalWork)));
-  };
+    Frame frame;
+    frame.width = w;
+    frame.height = h;
+    std::vector<uint32_t> rowSamples(h, 0);
+    const double totalWork = static_cast<double>(pixels) * settings.spp + (wantAov ? static_cast<double>(pixels) : 0.0);
+    double doneWork = 0.0;
+    auto report = [&] {
+      if (progress) progress(static_cast<float>(std::min(1.0, doneWork / totalWork)));
+    };
 
-  // Rows per launch adapt to the measured speed; start with ~16k pixels.
-  double rows = std::clamp(16384.0 / w, 1.0, static_cast<double>(h));
-  auto nextRows = [&](double ms, uint32_t launched) {
-    if (ms > 0.05) rows = std::clamp(launched * kTargetLaunchMs / ms, std::max(1.0, rows / 4), rows * 4);
-    else rows = rows * 4;
-    rows = std::clamp(rows, 1.0, static_cast<double>(h));
-  };
-  auto runBand = [&](cl_kernel k, uint32_t y0, uint32_t n) {
-    params.y0 = y0;
-    params.rows = n;
-    d.SetArg(k, 0, params);
-    auto t0 = Clock::now();
-    double kms = d.LaunchPixels(k, w, n);
-    d.stats.kernelMs += kms;
-    d.stats.launches++;
-    nextRows(MsSince(t0), n);
-  };
+    // Rows per launch adapt to the measured speed; start with ~16k pixels.
+    double rows = std::clamp(16384.0 / w, 1.0, static_cast<double>(h));
+    auto nextRows = [&](double ms, uint32_t launched) {
+      if (ms > 0.05) rows = std::clamp(launched * kTargetLaunchMs / ms, std::max(1.0, rows / 4), rows * 4);
+      else rows = rows * 4;
+      rows = std::clamp(rows, 1.0, static_cast<double>(h));
+    };
+    auto runBand = [&](cl_kernel k, uint32_t y0, uint32_t n) {
+      params.y0 = y0;
+      params.rows = n;
+      d.SetArg(k, 0, params);
+      auto t0 = Clock::now();
+      double kms = d.LaunchPixels(k, w, n);
+      d.stats.kernelMs += kms;
+      d.stats.launches++;
+      nextRows(MsSince(t0), n);
+    };
 
-  bool cancelled = false;
-  if (wantAov) {
-    cl::Memory depth = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
-    cl::Memory normal = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 16);
-    cl::Memory object = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
-    cl::Memory triangle = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
-    cl_uint arg = d.SetSceneArgs(d.aov.Get(), params, true);
-    for (cl_mem m : {depth.Get(), normal.Get(), object.Get(), triangle.Get()}) d.SetArg(d.aov.Get(), arg++, m);
-    for (uint32_t y0 = 0; y0 < h && !cancelled;) {
-      uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
-      runBand(d.aov.Get(), y0, n);
-      y0 += n;
-      doneWork += static_cast<double>(n) * w;
-      report();
-      cancelled = d.cancel.load();
-    }
-    std::vector<float> n4(pixels * 4);
-    frame.depth.resize(pixels);
-    frame.object.resize(pixels);
-    frame.triangle.resize(pixels);
-    d.Read(depth.Get(), pixels * 4, frame.depth.data());
-    d.Read(normal.Get(), pixels * 16, n4.data());
-    d.Read(object.Get(), pixels * 4, frame.object.data());
-    d.Read(triangle.Get(), pixels * 4, frame.triangle.data());
-    if (settings.aovs & kAovNormal) {
-      frame.normal.resize(pixels * 3);
-      for (size_t i = 0; i < pixels; ++i)
-        for (int c = 0; c < 3; ++c) frame.normal[i * 3 + c] = n4[i * 4 + c];
-    }
-    if (!(settings.aovs & kAovDepth)) frame.depth.clear();
-    if (!(settings.aovs & kAovObject)) frame.object.clear();
-    if (!(settings.aovs & kAovTriangle)) frame.triangle.clear();
-  }
-
-  cl_uint arg = d.SetSceneArgs(d.render.Get(), params, true);
-  cl_mem accumMem = accum.Get(), counterMem = counters.Get();
-  d.SetArg(d.render.Get(), arg++, accumMem);
-  d.SetArg(d.render.Get(), arg, counterMem);
-  for (uint32_t s = 0; s < settings.spp && !cancelled; ++s) {
-    params.sample = s;
-    for (uint32_t y0 = 0; y0 < h && !cancelled;) {
-      uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
-      runBand(d.render.Get(), y0, n);
-      if (settings.countRays) {  // per launch, so 32-bit device counters never wrap
-        uint32_t c[4] = {0, 0, 0, 0};
-        d.Read(counterMem, 16, c);
-        for (int k = 0; k < 3; ++k) counted[k] += c[k];
-        d.Fill(counterMem, 16);
+    bool cancelled = false;
+    if (wantAov) {
+      cl::Memory depth = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
+      cl::Memory normal = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 16);
+      cl::Memory object = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
+      cl::Memory triangle = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
+      cl_uint arg = d.SetSceneArgs(d.aov.Get(), params, true);
+      for (cl_mem m : {depth.Get(), normal.Get(), object.Get(), triangle.Get()}) d.SetArg(d.aov.Get(), arg++, m);
+      for (uint32_t y0 = 0; y0 < h && !cancelled;) {
+        uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
+        runBand(d.aov.Get(), y0, n);
+        y0 += n;
+        doneWork += static_cast<double>(n) * w;
+        report();
+        cancelled = d.cancel.load();
       }
-      for (uint32_t y = y0; y < y0 + n; ++y) rowSamples[y]++;
-      y0 += n;
-      doneWork += static_cast<double>(n) * w;
-      report();
-      cancelled = d.cancel.load();
+      std::vector<float> n4(pixels * 4);
+      frame.depth.resize(pixels);
+      frame.object.resize(pixels);
+      frame.triangle.resize(pixels);
+      d.Read(depth.Get(), pixels * 4, frame.depth.data());
+      d.Read(normal.Get(), pixels * 16, n4.data());
+      d.Read(object.Get(), pixels * 4, frame.object.data());
+      d.Read(triangle.Get(), pixels * 4, frame.triangle.data());
+      if (settings.aovs & kAovNormal) {
+        frame.normal.resize(pixels * 3);
+        for (size_t i = 0; i < pixels; ++i)
+          for (int c = 0; c < 3; ++c) frame.normal[i * 3 + c] = n4[i * 4 + c];
+      }
+      if (!(settings.aovs & kAovDepth)) frame.depth.clear();
+      if (!(settings.aovs & kAovObject)) frame.object.clear();
+      if (!(settings.aovs & kAovTriangle)) frame.triangle.clear();
     }
-  }
-  d.stats.primaryRays = 0;
-  for (uint32_t y = 0; y < h; ++y) d.stats.primaryRays += static_cast<uint64_t>(rowSamples[y]) * w;
-  if (settings.countRays && counted[RG_COUNT_PRIMARY] != d.stats.primaryRays)
-    throw Error(fmt::format("ray counters disagree with the launches ({} counted, {} launched)",
-                            counted[RG_COUNT_PRIMARY], d.stats.primaryRays));
-  d.stats.shadowRays = counted[RG_COUNT_SHADOW];
-  d.stats.secondaryRays = counted[RG_COUNT_SECONDARY];
 
-  frame.rgba.resize(pixels * 4);
-  d.Read(accumMem, pixels * 16, frame.rgba.data());
-  for (uint32_t y = 0; y < h; ++y) {
-    float inv = rowSamples[y] ? 1.0f / static_cast<float>(rowSamples[y]) : 0.0f;
-    float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
-    for (size_t i = 0; i < static_cast<size_t>(w) * 4; ++i) row[i] *= inv;
-  }
-  frame.complete = !cancelled;
-  d.stats.totalMs = MsSince(start);
-  if (cancelled) LogInfo("render cancelled after {} of {} samples", d.stats.primaryRays, pixels * settings.spp);
-  return frame;
+    cl_uint arg = d.SetSceneArgs(d.render.Get(), params, true);
+    cl_mem accumMem = accum.Get(), counterMem = counters.Get();
+    d.SetArg(d.render.Get(), arg++, accumMem);
+    d.SetArg(d.render.Get(), arg, counterMem);
+    for (uint32_t s = 0; s < settings.spp && !cancelled; ++s) {
+      params.sample = s;
+      for (uint32_t y0 = 0; y0 < h && !cancelled;) {
+        uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
+        runBand(d.render.Get(), y0, n);
+        if (settings.countRays) {  // per launch, so 32-bit device counters never wrap
+          uint32_t c[4] = {0, 0, 0, 0};
+          d.Read(counterMem, 16, c);
+          for (int k = 0; k < 3; ++k) counted[k] += c[k];
+          d.Fill(counterMem, 16);
+        }
+        for (uint32_t y = y0; y < y0 + n; ++y) rowSamples[y]++;
+        y0 += n;
+        doneWork += static_cast<double>(n) * w;
+        report();
+        cancelled = d.cancel.load();
+      }
+    }
+    d.stats.primaryRays = 0;
+    for (uint32_t y = 0; y < h; ++y) d.stats.primaryRays += static_cast<uint64_t>(rowSamples[y]) * w;
+    if (settings.countRays && counted[RG_COUNT_PRIMARY] != d.stats.primaryRays)
+      throw Error(fmt::format("ray counters disagree with the launches ({} counted, {} launched)",
+                              counted[RG_COUNT_PRIMARY], d.stats.primaryRays));
+    d.stats.shadowRays = counted[RG_COUNT_SHADOW];
+    d.stats.secondaryRays = counted[RG_COUNT_SECONDARY];
+
+    frame.rgba.resize(pixels * 4);
+    d.Read(accumMem, pixels * 16, frame.rgba.data());
+    for (uint32_t y = 0; y < h; ++y) {
+      float inv = rowSamples[y] ? 1.0f / static_cast<float>(rowSamples[y]) : 0.0f;
+      float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
+      for (size_t i = 0; i < static_cast<size_t>(w) * 4; ++i) row[i] *= inv;
+    }
+    frame.complete = !cancelled;
+    d.stats.totalMs = MsSince(start);
+    if (cancelled) LogInfo("render cancelled after {} of {} samples", d.stats.primaryRays, pixels * settings.spp);
+    return frame;
+  });
 }
 
 std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, bool anyHit) {
-  Impl& d = *m_impl;
-  if (!IsOpen()) throw Error("no OpenCL device is open");
-  std::vector<RgHit> hits(rays.size());
-  if (rays.empty()) return hits;
-  d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)));
-  cl::Memory rayBuf = d.CreateBuffer(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data());
-  cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, hits.size() * sizeof(RgHit));
-  RgRenderParams p{};
-  p.top_node_count = d.scene.topCount;
-  p.bvh_mode = d.scene.mode;
-  p.instance_count = d.scene.instanceCount;
-  cl_kernel k = d.traceRays.Get();
-  cl_uint arg = d.SetSceneArgs(k, p, false);
-  cl_mem rb = rayBuf.Get(), hb = hitBuf.Get();
-  cl_uint count = static_cast<cl_uint>(rays.size()), any = anyHit ? 1u : 0u;
-  d.SetArg(k, arg++, rb);
-  d.SetArg(k, arg++, count);
-  d.SetArg(k, arg++, any);
-  d.SetArg(k, arg++, hb);
-  d.Launch1D(k, rays.size());
-  d.Read(hb, hits.size() * sizeof(RgHit), hits.data());
-  return hits;
+  return ReleaseOnDeviceError(*this, [&]() -> std::vector<RgHit> {
+    Impl& d = *m_impl;
+    if (!IsOpen()) throw Error("no OpenCL device is open");
+    std::vector<RgHit> hits(rays.size());
+    if (rays.empty()) return hits;
+    d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit));
+    cl::Memory rayBuf = d.CreateBuffer(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data());
+    cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, hits.size() * sizeof(RgHit));
+    RgRenderParams p{};
+    p.top_node_count = d.scene.topCount;
+    p.bvh_mode = d.scene.mode;
+    p.instance_count = d.scene.instanceCount;
+    cl_kernel k = d.traceRays.Get();
+    cl_uint arg = d.SetSceneArgs(k, p, false);
+    cl_mem rb = rayBuf.Get(), hb = hitBuf.Get();
+    cl_uint count = static_cast<cl_uint>(rays.size()), any = anyHit ? 1u : 0u;
+    d.SetArg(k, arg++, rb);
+    d.SetArg(k, arg++, count);
+    d.SetArg(k, arg++, any);
+    d.SetArg(k, arg++, hb);
+    d.Launch1D(k, rays.size());
+    d.Read(hb, hits.size() * sizeof(RgHit), hits.data());
+    return hits;
+  });
 }
 
 std::vector<double> Renderer::TimeTraceOnly(const SceneSnapshot& snapshot, const Camera& camera,
                                             const RenderSettings& settings, uint32_t repeat) {
-  ValidateSettings(settings);
-  RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
-  Impl& d = *m_impl;
-  if (!IsOpen()) throw Error("no OpenCL device is open");
-  const size_t pixels = static_cast<size_t>(settings.width) * settings.height;
-  d.UploadScene(snapshot, pixels * sizeof(RgHit));
-  cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * sizeof(RgHit));
-  RgRenderParams p = d.BaseParams(cam, settings);
-  cl_kernel k = d.traceCamera.Get();
-  cl_uint arg = d.SetSceneArgs(k, p, false);
-  cl_mem hb = hitBuf.Get();
-  d.SetArg(k, arg, hb);
-  std::vector<double> ms;
-  d.LaunchPixels(k, settings.width, settings.height);  // warm-up
-  for (uint32_t i = 0; i < repeat; ++i) ms.push_back(d.LaunchPixels(k, settings.width, settings.height));
-  return ms;
+  return ReleaseOnDeviceError(*this, [&]() -> std::vector<double> {
+    ValidateSettings(settings);
+    RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
+    Impl& d = *m_impl;
+    if (!IsOpen()) throw Error("no OpenCL device is open");
+    const size_t pixels = static_cast<size_t>(settings.width) * settings.height;
+    d.UploadScene(snapshot, pixels * sizeof(RgHit), pixels * sizeof(RgHit));
+    cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * sizeof(RgHit));
+    RgRenderParams p = d.BaseParams(cam, settings);
+    cl_kernel k = d.traceCamera.Get();
+    cl_uint arg = d.SetSceneArgs(k, p, false);
+    cl_mem hb = hitBuf.Get();
+    d.SetArg(k, arg, hb);
+    std::vector<double> ms;
+    d.LaunchPixels(k, settings.width, settings.height);  // warm-up
+    for (uint32_t i = 0; i < repeat; ++i) ms.push_back(d.LaunchPixels(k, settings.width, settings.height));
+    return ms;
+  });
 }
 
 std::vector<uint32_t> Renderer::ProbeLayout() {
