@@ -57,6 +57,13 @@ RenderGirlShared& RenderGirlShared::Get() {
 }
 
 void RenderGirlShared::Initialize(const std::string& deviceSpec) {
+  {
+    std::lock_guard lock(m_mutex);
+    if (m_renderer && m_renderer->IsOpen() && m_deviceSpec == deviceSpec) return;
+    if (m_renderer) m_renderer->Cancel();
+  }
+  // Waits for a render on another thread (cancelled above) to let go of the renderer.
+  std::lock_guard renderLock(m_renderMutex);
   std::lock_guard lock(m_mutex);
   if (m_renderer && m_renderer->IsOpen() && m_deviceSpec == deviceSpec) return;
   auto renderer = std::make_unique<Renderer>();
@@ -67,6 +74,11 @@ void RenderGirlShared::Initialize(const std::string& deviceSpec) {
 }
 
 void RenderGirlShared::Shutdown() {
+  {
+    std::lock_guard lock(m_mutex);
+    if (m_renderer) m_renderer->Cancel();
+  }
+  std::lock_guard renderLock(m_renderMutex);
   std::lock_guard lock(m_mutex);
   if (m_renderer) m_renderer->Shutdown();
   m_renderer.reset();
@@ -85,7 +97,16 @@ Renderer& RenderGirlShared::GetRenderer() {
 }
 
 Frame RenderGirlShared::Render(const RenderSettings& settings, const ProgressFn& progress) {
+  // One render at a time; Shutdown() and Initialize() wait for it, so the
+  // renderer cannot be destroyed under a worker thread.
+  std::lock_guard renderLock(m_renderMutex);
   Renderer& renderer = GetRenderer();
+  // The renderer releases the device when OpenCL fails mid-render (a lost
+  // device); the next render opens it again.
+  if (!renderer.IsOpen()) {
+    std::lock_guard lock(m_mutex);
+    renderer.Open(m_deviceSpec);
+  }
   SceneManager& sm = SceneManager::Get();
   ValidateSettings(settings);
   SceneSnapshot snapshot = sm.Snapshot(settings.bvh);

@@ -38,7 +38,9 @@ class SceneManager {
 };
 
 /// Singleton facade over one rg::Renderer. Render() may run on a worker thread
-/// while another thread calls Cancel() or reads Progress().
+/// while another thread calls Cancel() or reads Progress(); Shutdown() and
+/// Initialize() from another thread cancel that render and wait for it. After
+/// an OpenCL failure (e.g. a lost device) the next Render() reopens the device.
 class RenderGirlShared {
  public:
   /// The process-wide instance.
@@ -62,6 +64,7 @@ class RenderGirlShared {
  private:
   RenderGirlShared() = default;
   mutable std::mutex m_mutex;
+  std::mutex m_renderMutex;  ///< held by Render(); taken before m_mutex, never after
   std::unique_ptr<Renderer> m_renderer;
   std::string m_deviceSpec;
   std::atomic<float> m_progress{0.0f};
