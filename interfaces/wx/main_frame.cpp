@@ -182,6 +182,7 @@ void MainFrame::BuildMenus() {
 void MainFrame::BuildControls() {
   auto* root = new wxPanel(this);
   auto* side = new wxScrolledWindow(root, wxID_ANY, wxDefaultPosition, wxSize(360, -1), wxVSCROLL);
+  m_side = side;
   side->SetScrollRate(0, 12);
   auto* sideSizer = new wxBoxSizer(wxVERTICAL);
   wxFlexGridSizer* grid = nullptr;
@@ -456,7 +457,9 @@ void MainFrame::OnLoaded(const LoadResult& r) {
       "bounds ({:g}, {:g}, {:g}) to ({:g}, {:g}, {:g})\nloaded in {:.2f} s, {} warnings",
       ToUtf8(wxFileName(FromUtf8(r.path)).GetFullName()), s.triangles, s.instances, s.meshes, s.vertices, s.normals,
       s.materials, b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z, r.seconds, r.warnings)));
-  m_sceneInfo->GetParent()->GetParent()->Layout();
+  // The taller label needs a taller scrolled area, not squeezed neighbours.
+  m_side->FitInside();
+  m_side->Layout();
   AppendLog(LogLevel::Info, fmt::format("loaded {}: {} triangles, {} objects in {:.2f} s", r.path, s.triangles,
                                         s.instances, r.seconds));
   SetStatusText(FromUtf8(fmt::format("{}: {} triangles", r.path, s.triangles)));

@@ -12,6 +12,7 @@
 #include <rendergirl/log.h>
 
 #include <wx/frame.h>
+#include <wx/scrolwin.h>  // wxScrolledWindow is a typedef: no forward declaration
 #include <wx/timer.h>
 
 #include <chrono>
@@ -102,6 +103,7 @@ class MainFrame : public wxFrame {
   std::unique_ptr<RenderWorker> m_worker;
 
   // Controls.
+  wxScrolledWindow* m_side = nullptr;
   wxStaticText* m_sceneInfo = nullptr;
   wxTextCtrl* m_cameraPos = nullptr;
   wxTextCtrl* m_cameraTarget = nullptr;
