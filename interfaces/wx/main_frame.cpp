@@ -87,7 +87,7 @@ double ParseNumber(const std::string& option, const std::string& text, double lo
   return v;
 }
 
-// A labelled row of a two-column grid inside a static box.
+// A titled box around a two-column grid of labels and controls.
 wxStaticBoxSizer* Group(wxWindow* parent, const wxString& title, wxFlexGridSizer*& grid) {
   auto* box = new wxStaticBoxSizer(wxVERTICAL, parent, title);
   grid = new wxFlexGridSizer(2, wxSize(6, 4));
@@ -96,6 +96,7 @@ wxStaticBoxSizer* Group(wxWindow* parent, const wxString& title, wxFlexGridSizer
   return box;
 }
 
+// One label and its control in such a grid.
 void Row(wxFlexGridSizer* grid, wxWindow* parent, const wxString& label, wxWindow* control) {
   grid->Add(new wxStaticText(parent, wxID_ANY, label), 0, wxALIGN_CENTER_VERTICAL);
   grid->Add(control, 1, wxEXPAND);
