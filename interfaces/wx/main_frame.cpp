@@ -453,11 +453,16 @@ void MainFrame::OnLoaded(const LoadResult& r) {
   m_bounds = r.bounds;
   const SceneStats& s = r.stats;
   const Bounds& b = r.bounds;
+  // An empty scene is a scene: it renders the world colour, as the console does.
+  const std::string bounds = b.Valid() ? fmt::format("bounds ({:g}, {:g}, {:g}) to ({:g}, {:g}, {:g})", b.lo.x, b.lo.y,
+                                                     b.lo.z, b.hi.x, b.hi.y, b.hi.z)
+                                       : std::string("bounds: empty (no finite geometry)");
+  if (!b.Valid()) AppendLog(LogLevel::Warning, r.path + " holds no geometry with finite vertices");
   m_sceneInfo->SetLabel(FromUtf8(fmt::format(
-      "{}\n{} triangles, {} objects, {} meshes\n{} vertices, {} normals, {} materials\n"
-      "bounds ({:g}, {:g}, {:g}) to ({:g}, {:g}, {:g})\nloaded in {:.2f} s, {} warnings",
+      "{}\n{} triangles, {} objects, {} meshes\n{} vertices, {} normals, {} materials\n{}\nloaded in {:.2f} s, {} "
+      "warnings",
       ToUtf8(wxFileName(FromUtf8(r.path)).GetFullName()), s.triangles, s.instances, s.meshes, s.vertices, s.normals,
-      s.materials, b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z, r.seconds, r.warnings)));
+      s.materials, bounds, r.seconds, r.warnings)));
   // The taller label needs a taller scrolled area, not squeezed neighbours.
   m_side->FitInside();
   m_side->Layout();

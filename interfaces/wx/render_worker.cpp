@@ -115,7 +115,6 @@ LoadResult RenderWorker::DoLoad(const std::string& path) {
     r.stats = scene.Stats();
     r.bounds = scene.WorldBounds();
     r.warnings = static_cast<uint32_t>(report.warnings.size());
-    if (!r.bounds.Valid()) r.error = "'" + path + "' holds no geometry with finite vertices";
   } catch (const std::bad_alloc&) {
     r.error = "out of memory while loading '" + path + "'";
   } catch (const std::exception& e) {

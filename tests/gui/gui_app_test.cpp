@@ -255,13 +255,34 @@ class WxErrors : public ::testing::Test {
 TEST_F(WxErrors, MissingObjIsReportedAndTheLastImageKept) {
   const std::string missing = dir + "/no_such_scene.obj";
   Result r = RunApp("--open " + Cornell() + " " + kSize + " " + kView + " " + kAppLight + " --render --open " +
-                        Quote(missing) + " --save " + Quote(dir + "/after.png") + " --quit-after",
+                        Quote(missing) + " --save " + Quote(dir + "/kept.png") + " --render --save " +
+                        Quote(dir + "/again.png") + " --quit-after",
                     dir);
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("error: Cannot open the scene: cannot open '" + missing + "'"), std::string::npos) << r.err;
-  // The failed open left the render in place, and it still saves.
-  Frame after = ReadPng(dir + "/after.png");
-  ExpectMatchesConsole(after, ReadPng(ConsoleRender(dir, ".png")));
+  // The failed open left the render in place, and it still saves; the scene
+  // stayed too, so rendering again gives the same image.
+  const Frame console = ReadPng(ConsoleRender(dir, ".png"));
+  ExpectMatchesConsole(ReadPng(dir + "/kept.png"), console);
+  ExpectMatchesConsole(ReadPng(dir + "/again.png"), console);
+}
+
+TEST_F(WxErrors, EmptyObjRendersTheWorldColour) {
+  const std::string empty = dir + "/empty.obj";
+  std::ofstream(empty) << "# nothing here\n";
+  Result r = RunApp("--open " + Quote(empty) + " --width 24 --height 16 --world 0.2,0.1,0.05 --render --save " +
+                        Quote(dir + "/empty.png") + " --quit-after",
+                    dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + empty + " holds no geometry"), std::string::npos) << r.err;
+  const Frame f = ReadPng(dir + "/empty.png");
+  ASSERT_EQ(f.width, 24u);
+  for (size_t i = 0; i < f.rgba.size(); i += 4) {
+    // One 8-bit step of sRGB near these values is below 0.003 in linear terms.
+    ASSERT_NEAR(f.rgba[i], 0.2f, 0.003f);
+    ASSERT_NEAR(f.rgba[i + 1], 0.1f, 0.003f);
+    ASSERT_NEAR(f.rgba[i + 2], 0.05f, 0.003f);
+  }
 }
 
 TEST_F(WxErrors, MalformedObjNamesFileAndLine) {
