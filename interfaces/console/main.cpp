@@ -205,7 +205,7 @@ int RunBench(const RenderOptions& o) {
   if (o.repeat == 0) throw Error("--repeat must be at least 1");
   Prepared p = Prepare(o);
   Renderer& renderer = OpenDevice(o.device);
-  std::vector<double> kernelMs, totalMs;
+  std::vector<double> kernelMs, totalMs, uploadMs, launchMs, readbackMs;
   uint64_t primary = static_cast<uint64_t>(o.width) * o.height, shadow = 0, secondary = 0;
   if (o.traceOnly) {
     kernelMs = renderer.TimeTraceOnly(p.snapshot, p.camera, p.settings, o.repeat);
@@ -223,6 +223,9 @@ int RunBench(const RenderOptions& o) {
       renderer.Render(p.snapshot, p.camera, p.settings);
       kernelMs.push_back(renderer.LastStats().kernelMs);
       totalMs.push_back(renderer.LastStats().totalMs);
+      uploadMs.push_back(renderer.LastStats().uploadMs);
+      launchMs.push_back(renderer.LastStats().launchMs);
+      readbackMs.push_back(renderer.LastStats().readbackMs);
     }
   }
   const double kMed = Median(kernelMs), tMed = Median(totalMs);
@@ -238,13 +241,18 @@ int RunBench(const RenderOptions& o) {
       "\"bottom_sah_cost\": {:.4f}, \"bvh_bytes\": {}, \"scene_bytes\": {}, \"bytes_per_triangle\": {:.2f}, "
       "\"kernel_ms_median\": {:.3f}, \"total_ms_median\": {:.3f}, \"primary_rays\": {}, \"shadow_rays\": {}, "
       "\"secondary_rays\": {}, \"primary_rays_per_s\": {:.1f}, \"shadow_rays_per_s\": {:.1f}, "
-      "\"secondary_rays_per_s\": {:.1f}, \"rays_per_s\": {:.1f}}}",
+      "\"secondary_rays_per_s\": {:.1f}, \"rays_per_s\": {:.1f}{}}}",
       renderer.Device().name, renderer.Device().platform, o.scene, o.bvh, o.width, o.height,
       o.traceOnly ? 1 : o.spp, o.maxDepth, o.traceOnly ? "true" : "false", o.repeat, snap.stats.triangles,
       snap.stats.buildMs, snap.stats.topNodes, snap.stats.bottomNodes, snap.stats.topSahCost,
       snap.stats.bottomSahCost, snap.BvhBytes(), snap.SceneBytes(),
       static_cast<double>(snap.BvhBytes() + snap.SceneBytes()) / triangles, kMed, tMed, primary, shadow, secondary,
-      perSecond(primary), perSecond(shadow), perSecond(secondary), perSecond(primary + shadow + secondary));
+      perSecond(primary), perSecond(shadow), perSecond(secondary), perSecond(primary + shadow + secondary),
+      // Where a shaded render's host time goes: upload (0 once cached), launches, read-back.
+      o.traceOnly ? std::string()
+                  : fmt::format(", \"upload_ms_median\": {:.3f}, \"launch_ms_median\": {:.3f}, "
+                                "\"readback_ms_median\": {:.3f}",
+                                Median(uploadMs), Median(launchMs), Median(readbackMs)));
   fmt::print("{}\n", json);
   if (!o.json.empty()) {
     std::ofstream out(o.json);

@@ -24,6 +24,8 @@ struct RenderStats {
   double uploadMs = 0.0;
   double kernelMs = 0.0;     ///< sum of profiled kernel times
   double totalMs = 0.0;      ///< host clock around the whole render
+  double launchMs = 0.0;     ///< host clock around the launches (kernels, their waits and the progress calls)
+  double readbackMs = 0.0;   ///< host clock around reading the frame back and dividing by the samples
   uint64_t primaryRays = 0;  ///< camera rays traced
   uint64_t shadowRays = 0;     ///< shadow rays traced (only with RenderSettings::countRays)
   uint64_t secondaryRays = 0;  ///< reflection and refraction rays (only with RenderSettings::countRays)

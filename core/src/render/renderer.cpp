@@ -415,7 +415,9 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
       double kms = d.LaunchPixels(k, w, n);
       d.stats.kernelMs += kms;
       d.stats.launches++;
-      nextRows(MsSince(t0), n);
+      double wall = MsSince(t0);
+      d.stats.launchMs += wall;
+      nextRows(wall, n);
     };
 
     bool cancelled = false;
@@ -482,6 +484,7 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
     d.stats.shadowRays = counted[RG_COUNT_SHADOW];
     d.stats.secondaryRays = counted[RG_COUNT_SECONDARY];
 
+    auto readStart = Clock::now();
     frame.rgba.resize(pixels * 4);
     d.Read(accumMem, pixels * 16, frame.rgba.data());
     for (uint32_t y = 0; y < h; ++y) {
@@ -489,6 +492,7 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
       float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
       for (size_t i = 0; i < static_cast<size_t>(w) * 4; ++i) row[i] *= inv;
     }
+    d.stats.readbackMs = MsSince(readStart);
     frame.complete = !cancelled;
     d.stats.totalMs = MsSince(start);
     if (cancelled) LogInfo("render cancelled after {} of {} samples", d.stats.primaryRays, pixels * settings.spp);
