@@ -51,10 +51,11 @@ RG_INLINE rg_float3 rg_xform_normal(RG_GLOBAL const float* m, rg_float3 n) {
                         m[2] * n.x + m[6] * n.y + m[10] * n.z);
 }
 
-/* Nodes and triangles as the walk reads them. On the device they come in
- * 16-byte loads: the buffers are 64-byte aligned and every record a multiple of
- * 16 bytes, but a struct of floats alone is only known to be 4-byte aligned, so
- * field reads would compile to one 4-byte load each. Same values either way. */
+/* Nodes and triangles as the walk reads them. With RG_VECTOR_LOADS (set for
+ * GPUs) they come in 16-byte loads: the buffers are 64-byte aligned and every
+ * record a multiple of 16 bytes, but a struct of floats alone is only known to
+ * be 4-byte aligned, so field reads compile to one 4-byte load each. PoCL's
+ * vectoriser measured faster with field reads. Same values either way. */
 typedef struct RgPairView {
   rg_float3 l_lo, l_hi, r_lo, r_hi;
   int left, right;
@@ -71,7 +72,7 @@ typedef struct RgNodeView {
   int escape, payload;
 } RgNodeView;
 
-#ifdef __OPENCL_VERSION__
+#if defined(__OPENCL_VERSION__) && defined(RG_VECTOR_LOADS)
 RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)n;
   float4 a = q[0], b = q[1], c = q[2], d = q[3];
@@ -110,7 +111,7 @@ RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
   return v;
 }
 #else
-RG_INLINE RgPairView rg_load_pair(const RgBvhPair* n) {
+RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   RgPairView p;
   p.l_lo = rg_make_float3(n->l_lo_x, n->l_lo_y, n->l_lo_z);
   p.left = n->left;
@@ -123,7 +124,7 @@ RG_INLINE RgPairView rg_load_pair(const RgBvhPair* n) {
   return p;
 }
 
-RG_INLINE RgTriView rg_load_triangle(const RgTriangle* t) {
+RG_INLINE RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   RgTriView v;
   v.a = rg_make_float3(t->ax, t->ay, t->az);
   v.id = t->id;
@@ -133,7 +134,7 @@ RG_INLINE RgTriView rg_load_triangle(const RgTriangle* t) {
   return v;
 }
 
-RG_INLINE RgNodeView rg_load_node(const RgBvhNode* n) {
+RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
   RgNodeView v;
   v.lo = rg_make_float3(n->lo_x, n->lo_y, n->lo_z);
   v.escape = n->escape;

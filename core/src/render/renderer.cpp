@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -344,8 +345,13 @@ void Renderer::OpenDevice(uint32_t index, const DeviceInfo& info) {
   d.queue = cl::Queue(clCreateCommandQueue(d.context.Get(), d.ref.device, CL_QUEUE_PROFILING_ENABLE, &err));
   cl::Check(err, "clCreateCommandQueue");
   std::string source = cl::LoadKernelSource("rg_render.cl");
-  auto built = cl::BuildProgram(d.context.Get(), d.ref.device, d.ref.platform, source,
-                                "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt");
+  // GPUs read nodes and triangles in 16-byte loads; PoCL's work-item
+  // vectoriser measured faster with one load per field (kernels/shared/rg_traverse.h).
+  std::string options = "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt";
+  bool vectorLoads = info.type == "gpu";
+  if (const char* e = std::getenv("RENDERGIRL_VECTOR_LOADS"); e && *e) vectorLoads = std::string(e) != "0";
+  if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
+  auto built = cl::BuildProgram(d.context.Get(), d.ref.device, d.ref.platform, source, options);
   d.program = std::move(built.program);
   d.fromCache = built.fromCache;
   d.render = d.MakeKernel("rg_render_pass");

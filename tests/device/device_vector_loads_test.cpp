@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+// GPUs build the kernels with RG_VECTOR_LOADS (nodes and triangles read in
+// 16-byte loads); CPU devices read field by field. Both must trace the same
+// bits, so the GPU path is also run here, on whatever device this host has.
+#include <rendergirl/obj_loader.h>
+#include <rendergirl/renderer.h>
+#include <rendergirl/snapshot.h>
+
+#include "support/shared_renderer.h"
+#include "support/test_paths.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+namespace rg {
+namespace {
+
+bool SameHit(const RgHit& a, const RgHit& b) {
+  return a.triangle == b.triangle && a.instance == b.instance && a.slot == b.slot &&
+         std::memcmp(&a.t, &b.t, sizeof a.t) == 0 && std::memcmp(&a.u, &b.u, sizeof a.u) == 0 &&
+         std::memcmp(&a.v, &b.v, sizeof a.v) == 0;
+}
+
+class VectorLoadsEnv {
+ public:
+  explicit VectorLoadsEnv(const char* value) {
+    if (const char* old = std::getenv(kName)) m_old = old, m_had = true;
+    setenv(kName, value, 1);
+  }
+  ~VectorLoadsEnv() {
+    if (m_had) setenv(kName, m_old.c_str(), 1);
+    else unsetenv(kName);
+  }
+
+ private:
+  static constexpr const char* kName = "RENDERGIRL_VECTOR_LOADS";
+  std::string m_old;
+  bool m_had = false;
+};
+
+TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
+  RG_REQUIRE_RENDERER(shared);
+  Scene scene;
+  LoadObj(test::BundledScene("stanford_bunny/stanford-bunny.obj"), scene);
+  const Camera camera = FrameBounds(scene.WorldBounds(), 40.0f, 1.0f);
+  SnapshotBuilder builder;
+  const BvhMode modes[] = {BvhMode::Sah, BvhMode::Ordered, BvhMode::Paper};
+  std::vector<RgHit> hits[2][3];
+  std::vector<RgRay> rays[3];
+  for (int m = 0; m < 3; ++m)  // paper mode tests every triangle a ray's object box admits: fewer rays
+    rays[m] = PixelCentreRays(camera, modes[m] == BvhMode::Paper ? 24 : 96, modes[m] == BvhMode::Paper ? 24 : 96);
+  for (int vector = 0; vector < 2; ++vector) {
+    VectorLoadsEnv env(vector ? "1" : "0");
+    Renderer r;
+    r.Open(shared->Device().name);
+    for (int m = 0; m < 3; ++m) hits[vector][m] = r.Trace(builder.Build(scene, modes[m]), rays[m]);
+    r.Shutdown();
+  }
+  for (int m = 0; m < 3; ++m) {
+    SCOPED_TRACE(BvhModeName(modes[m]));
+    ASSERT_EQ(hits[0][m].size(), hits[1][m].size());
+    size_t differ = 0, hit = 0;
+    for (size_t i = 0; i < rays[m].size(); ++i) {
+      differ += !SameHit(hits[0][m][i], hits[1][m][i]);
+      hit += hits[0][m][i].triangle != RG_INVALID_ID;
+    }
+    EXPECT_GT(hit, rays[m].size() / 8) << "the camera must see the bunny";
+    EXPECT_EQ(differ, 0u) << "16-byte loads and field reads traced different hits";
+  }
+}
+
+}  // namespace
+}  // namespace rg
