@@ -166,7 +166,9 @@ TEST(RobustPrecision, GrazingAndInPlaneRaysNeverHitTheirOwnSurface) {
     }
     PrintCounts("grazing/in-plane self hits at " + std::to_string(far), ours.size(), oursBad, naiveBad);
     EXPECT_EQ(oursBad, 0u);
-    if (far >= 1e3f) EXPECT_GT(naiveBad, 0u) << "a fixed epsilon fails far from the origin";
+    if (far >= 1e3f) {
+      EXPECT_GT(naiveBad, 0u) << "a fixed epsilon fails far from the origin";
+    }
   }
 }
 

@@ -123,7 +123,9 @@ TEST(RobustScale, NoShadowAcneOnALitPlaneFarFromTheOrigin) {
     }
     PrintCounts("acne pixels at " + std::to_string(far), values.size(), acne, naiveAcne);
     EXPECT_EQ(acne, 0u);
-    if (far >= 1e5f) EXPECT_GT(naiveAcne, 0u) << "of " << tried;
+    if (far >= 1e5f) {
+      EXPECT_GT(naiveAcne, 0u) << "of " << tried;
+    }
   }
 }
 
@@ -157,10 +159,11 @@ TEST_P(RobustDegenerate, DegenerateNeedleAndDuplicateTriangles) {
   const SceneSnapshot snapshot = builder.Build(scene, BvhMode::Sah);
   // Scaled, the collinear ones may round into slivers of real area; the
   // repeated-vertex and point triangles stay degenerate at any scale.
-  if (scale == 1.0f)
+  if (scale == 1.0f) {
     EXPECT_EQ(snapshot.stats.skippedDegenerate, 48u) << "repeated-vertex, collinear and point triangles are left out";
-  else
+  } else {
     EXPECT_GE(snapshot.stats.skippedDegenerate, 32u);
+  }
 
   std::vector<RgRay> rays;
   for (int i = 0; i <= 160; ++i)
@@ -194,7 +197,9 @@ TEST_P(RobustDegenerate, DegenerateNeedleAndDuplicateTriangles) {
   EXPECT_EQ(bad, 0u);
   EXPECT_EQ(c.falseMisses, 0u);
   EXPECT_EQ(c.falseHits, 0u);
-  if (scale < 1.0f) EXPECT_GT(naiveBad, 0u) << "a fixed determinant epsilon drops small triangles";
+  if (scale < 1.0f) {
+    EXPECT_GT(naiveBad, 0u) << "a fixed determinant epsilon drops small triangles";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Scales, RobustDegenerate, ::testing::Values(1.0f, 1e-3f));
