@@ -77,26 +77,29 @@ if [[ "$what" == *ab* ]] && [ -d "$d/ab/kernels" ]; then
   tcam="--camera-pos -152.4,215,25.4 --camera-target -69.8,171.2,-10.2 --fov 43.6"
   ab="$out/ab.jsonl"; : >"$ab"
   for round in 1 2 3; do
-    for variant in head ref; do
+    for variant in head ref fields; do
       for cfg in "ordered 1920 1080 $cam" "sah 1920 1080 $cam" "ordered 3840 2160 $cam" "ordered 1600 1280 $tcam"; do
         set -- $cfg; bvh=$1 w=$2 h=$3; shift 3
-        if [ $variant = ref ]; then export RENDERGIRL_KERNEL_DIR="$d/ab/kernels"; else unset RENDERGIRL_KERNEL_DIR; fi
+        unset RENDERGIRL_KERNEL_DIR RENDERGIRL_VECTOR_LOADS
+        [ $variant = ref ] && export RENDERGIRL_KERNEL_DIR="$d/ab/kernels"
+        [ $variant = fields ] && export RENDERGIRL_VECTOR_LOADS=0
         "$rg" bench "$sponza" "$@" --width $w --height $h --bvh $bvh --device gpu --repeat 7 --trace-only 2>>"$out/ab.err" |
           python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['variant']='$variant'; print(json.dumps(r))" >>"$ab"
       done
     done
   done
-  unset RENDERGIRL_KERNEL_DIR
+  unset RENDERGIRL_KERNEL_DIR RENDERGIRL_VECTOR_LOADS
   python3 - "$ab" "$(cat "$d/ab/REF")" <<'PY'
 import json, sys, statistics
 rows = [json.loads(l) for l in open(sys.argv[1])]
 keys = sorted({(r['bvh'], r['width'], r['height'], r['camera_pos'] if 'camera_pos' in r else '') for r in rows}, key=str)
 for k in keys:
     med = {}
-    for v in ('head', 'ref'):
+    for v in ('head', 'ref', 'fields'):
         xs = [r['primary_rays_per_s'] for r in rows if r['variant'] == v and (r['bvh'], r['width'], r['height'], r.get('camera_pos', '')) == k]
         med[v] = statistics.median(xs) if xs else float('nan')
-    print(f"A/B {k[0]:7s} {k[1]}x{k[2]}: head {med['head']/1e9:.3f} G rays/s, ref {sys.argv[2]} {med['ref']/1e9:.3f} G rays/s, ratio {med['head']/med['ref']:.3f}")
+    print(f"A/B {k[0]:7s} {k[1]}x{k[2]}: head {med['head']/1e9:.3f} G rays/s, head without vector loads {med['fields']/1e9:.3f}, "
+          f"ref {sys.argv[2]} {med['ref']/1e9:.3f}; head/ref {med['head']/med['ref']:.3f}")
 PY
   # Shaded end to end with the embedded kernels: total against kernel time.
   for size in "1920 1080" "3840 2160"; do
