@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: LGPL-3.0-or-later
 # The suite under sanitizers (clang): AddressSanitizer + UndefinedBehavior
 # Sanitizer at -O1 over the unit, device, render and robustness tests, with
-# LeakSanitizer on (the 50-render facade test among them), then the facade
-# threading test under ThreadSanitizer. Build dirs: build-asan/, build-tsan/.
+# LeakSanitizer on the robustness tests (the 50-render facade test among
+# them), then the facade threading test under ThreadSanitizer. Build dirs: build-asan/, build-tsan/.
 # Suppressions (scripts/sanitizers/*.supp) name third-party libraries only.
 # RG_SANITIZERS=asan or tsan runs one half.
 set -euo pipefail
@@ -25,9 +25,14 @@ if [[ " $which " == *" asan "* ]]; then
   start=$SECONDS
   # The scene-wide Embree and CPU comparisons of tests/device run minutes
   # under ASan and add no code path the others miss; the normal suite runs them.
-  (cd "$root/build-asan" && RENDERGIRL_CACHE_DIR="$root/build-asan/kernel-cache" \
-    ctest --output-on-failure -j "${RG_TEST_JOBS:-2}" -L "unit|device|render|robustness" \
-      -E "DeviceHits|DeviceWatertight|Sponza")
+  # LeakSanitizer's stop-the-world tracer crashes now and then at the exit of a
+  # process whose PoCL worker threads still run ("Tracer caught signal 11",
+  # about 1 process in 100): the leak check runs on the robustness suite, whose
+  # facade tests are the ones that load, render and release repeatedly.
+  (cd "$root/build-asan" && export RENDERGIRL_CACHE_DIR="$root/build-asan/kernel-cache" &&
+    ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0" ctest --output-on-failure -j "${RG_TEST_JOBS:-2}" \
+      -L "unit|device|render" -E "DeviceHits|DeviceWatertight|Sponza" &&
+    ctest --output-on-failure -j "${RG_TEST_JOBS:-2}" -L robustness)
   echo "asan: tests ran in $((SECONDS - start)) s"
 fi
 
