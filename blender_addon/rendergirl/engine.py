@@ -33,6 +33,10 @@ class RenderGirlEngine(bpy.types.RenderEngine):
     bl_use_preview = False
     bl_use_shading_nodes_custom = False
 
+    def cancelled(self):
+        """True once the user asked to stop (Esc); one place to ask, so tests can press it."""
+        return self.test_break()
+
     def update_render_passes(self, scene=None, renderlayer=None):
         self.register_pass(scene, renderlayer, "Combined", 4, "RGBA", "COLOR")
         if renderlayer.use_pass_z:
@@ -70,8 +74,8 @@ class RenderGirlEngine(bpy.types.RenderEngine):
         session.clear()
         session.set_world(list(export.world_color(scene)))
         exporter = export.Exporter(rg, session)
-        exporter.export(depsgraph, self.test_break)
-        if self.test_break():
+        exporter.export(depsgraph, self.cancelled)
+        if self.cancelled():
             return
         for name in exporter.skipped_lights:
             self.report({"WARNING"}, "RenderGirl: light '%s' has a type the core cannot render" % name)
@@ -98,10 +102,10 @@ class RenderGirlEngine(bpy.types.RenderEngine):
                 self.update_progress(fraction)
                 self.update_stats("", "RenderGirl on %s | %d triangles | %d%%"
                                   % (device, counts["triangles"], int(fraction * 100)))
-            return self.test_break()
+            return self.cancelled()
 
         result = session.render(frame.camera, settings, progress)
-        if not result.complete and self.test_break():
+        if not result.complete and self.cancelled():
             return
         self.write_result(result, frame, width, height, want_depth, want_normal)
         self.update_stats("", "RenderGirl on %s | %.0f ms" % (device, (time.monotonic() - start) * 1000.0))

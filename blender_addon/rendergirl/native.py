@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: LGPL-3.0-or-later
 """Loads the native module once and remembers why it could not be loaded."""
+import atexit
 import os
 import sys
 
@@ -34,6 +35,9 @@ def get_session():
     global session
     if session is None:
         session = load().Session()
+        # OpenCL must be released before the interpreter (and the ICD loader's
+        # threads) go away; Blender quitting with the engine registered would not.
+        atexit.register(shutdown)
     return session
 
 

@@ -1,0 +1,49 @@
+# SPDX-License-Identifier: LGPL-3.0-or-later
+# Blender tests (label blender): every case of run.py in each Blender found,
+# Debian's blender (3.4, Python 3.11) and the bpy wheel (4.5 LTS, installed into
+# a virtual environment by scripts/install_deps.sh). They need the native
+# module, which the default preset builds (RG_BUILD_PYTHON).
+if(NOT TARGET _rendergirl)
+  message(STATUS "Blender tests: skipped (RG_BUILD_PYTHON is OFF)")
+  return()
+endif()
+
+find_program(RG_BLENDER blender)
+set(RG_BPY_PYTHON "$ENV{HOME}/.cache/rendergirl/bpy-venv/bin/python" CACHE FILEPATH
+    "Python 3.11 with the bpy wheel installed (scripts/install_deps.sh makes it)")
+
+set(cases default_cube instances camera_tilted_rolled camera_shifted camera_sensor_fit
+    light_point light_sun light_spot light_area smooth_normals animation cancel
+    rerender_and_unregister error_path install_zip)
+set(run ${CMAKE_CURRENT_SOURCE_DIR}/run.py)
+set(zip ${CMAKE_CURRENT_BINARY_DIR}/rendergirl-addon.zip)
+
+add_test(NAME blender.addon_zip
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/build_addon.sh --skip-build --build-dir ${PROJECT_BINARY_DIR} --output ${zip})
+set_tests_properties(blender.addon_zip PROPERTIES LABELS blender FIXTURES_SETUP rg_addon_zip)
+
+function(rg_blender_cases flavour)
+  foreach(c ${cases})
+    set(work ${CMAKE_CURRENT_BINARY_DIR}/${flavour}/${c})
+    set(args -- ${c} --work ${work} --console $<TARGET_FILE:rendergirl> --zip ${zip})
+    add_test(NAME blender.${flavour}.${c} COMMAND ${ARGN} ${run} ${args})
+    set_tests_properties(blender.${flavour}.${c} PROPERTIES LABELS blender TIMEOUT 180
+      PASS_REGULAR_EXPRESSION "PASS ${c}" FAIL_REGULAR_EXPRESSION "Traceback|CaseFailure")
+    if(c STREQUAL "install_zip")
+      # Installing writes to Blender's user folders: keep them inside the build.
+      set_tests_properties(blender.${flavour}.${c} PROPERTIES FIXTURES_REQUIRED rg_addon_zip
+        ENVIRONMENT "HOME=${CMAKE_CURRENT_BINARY_DIR}/${flavour}/home")
+    endif()
+  endforeach()
+endfunction()
+
+if(RG_BLENDER)
+  rg_blender_cases(blender34 ${RG_BLENDER} -b --factory-startup -noaudio --python-exit-code 1 --python)
+else()
+  message(STATUS "Blender tests: no blender binary found")
+endif()
+if(EXISTS ${RG_BPY_PYTHON})
+  rg_blender_cases(bpy ${RG_BPY_PYTHON})
+else()
+  message(STATUS "Blender tests: no bpy environment at ${RG_BPY_PYTHON} (scripts/install_deps.sh creates it)")
+endif()

@@ -1,0 +1,418 @@
+# SPDX-License-Identifier: LGPL-3.0-or-later
+"""One Blender test case, run inside real Blender (blender -b --python run.py -- CASE ...)
+or the bpy module (python run.py -- CASE ...). Every case asserts on rendered
+outputs; a failure raises, so `--python-exit-code 1` and plain Python exit non-zero.
+
+usage: run.py -- CASE --work DIR [--console PATH] [--zip PATH]
+"""
+import argparse
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import bpy
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness as h  # noqa: E402
+from harness import check  # noqa: E402
+
+CASES = {}
+
+
+def case(fn):
+    CASES[fn.__name__] = fn
+    return fn
+
+
+def framing_case(args, name, build, console=True):
+    sc = h.reset_scene()
+    build(sc)
+    ours = h.render_rendergirl(sc, args.work, name)
+    cyc = h.render_cycles(sc, args.work, name)
+    h.compare_framing(ours, cyc, name)
+    if console and args.console:
+        h.compare_console(ours, h.render_console(sc, args.work, name, args.console), name)
+    return sc, ours
+
+
+@case
+def default_cube(args):
+    sc, ours = framing_case(args, "default_cube", lambda sc: None)
+    cube = ours["depth"] < h.BACKGROUND
+    rgb = ours["rgba"][..., :3]
+    world = np.array(bpy.context.scene.world.node_tree.nodes["Background"].inputs["Color"].default_value[:3])
+    check(np.allclose(rgb[~cube].mean(axis=0), world, atol=1e-4), "background shows the world colour %s" % world)
+    check(rgb[cube].mean() > 2 * world.mean(), "the cube is lit by the scene's point light")
+    check(np.allclose(ours["rgba"][..., 3], 1.0), "alpha is 1 everywhere (opaque film)")
+
+
+def _sphere_instances(sc):
+    bpy.data.objects.remove(bpy.data.objects["Cube"])
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=2, radius=0.8, location=(0, 0, 0))
+    ball = bpy.context.object
+    for x in (-2.0, 2.0):  # linked duplicates: same mesh data
+        dup = ball.copy()
+        dup.location = (x, 0.5 * x, 0.0)
+        sc.collection.objects.link(dup)
+    coll = bpy.data.collections.new("Balls")
+    coll.objects.link(ball)
+    for c in list(ball.users_collection):
+        if c is not coll:
+            c.objects.unlink(ball)
+    sc.collection.children.link(coll)
+    coll.hide_render = False
+    for loc in ((0.0, -2.5, 1.0), (0.0, 2.5, -1.0)):  # collection instances: depsgraph instances
+        empty = bpy.data.objects.new("Inst", None)
+        empty.instance_type = "COLLECTION"
+        empty.instance_collection = coll
+        empty.location = loc
+        sc.collection.objects.link(empty)
+
+
+@case
+def instances(args):
+    framing_case(args, "instances", _sphere_instances)
+    from rendergirl import native
+    counts = native.get_session().counts
+    print("  scene counts: %s" % counts)
+    check(counts["instances"] == 5, "five placements of the ball reach the core (%d)" % counts["instances"])
+    check(counts["meshes"] == 1, "all instances share one core mesh (%d)" % counts["meshes"])
+
+
+def _roll_camera(sc):
+    cam = sc.camera
+    cam.location = (6.0, -5.0, 1.5)
+    cam.rotation_euler = (math.radians(80), math.radians(25), math.radians(50))  # tilt and roll
+    cam.data.lens = 35
+
+
+@case
+def camera_tilted_rolled(args):
+    framing_case(args, "camera_tilted_rolled", _roll_camera)
+
+
+def _shift_camera(sc):
+    sc.render.resolution_x, sc.render.resolution_y = h.HEIGHT, h.WIDTH  # portrait: the sensor fits vertically
+    cam = sc.camera.data
+    cam.shift_x = 0.2
+    cam.shift_y = -0.12
+    cam.lens = 40
+
+
+@case
+def camera_shifted(args):
+    # The console has no lens shift, so the reference is Cycles alone.
+    framing_case(args, "camera_shifted", _shift_camera, console=False)
+
+
+def _shift_camera_fixed_fit(sc):
+    cam = sc.camera.data
+    cam.sensor_fit = "VERTICAL"
+    cam.sensor_height = 20.0
+    cam.shift_x = -0.15
+    cam.shift_y = 0.1
+
+
+@case
+def camera_sensor_fit(args):
+    framing_case(args, "camera_sensor_fit", _shift_camera_fixed_fit, console=False)
+
+
+def _light_scene(sc, kind):
+    for name in ("Cube", "Light"):
+        bpy.data.objects.remove(bpy.data.objects[name])
+    bpy.ops.mesh.primitive_plane_add(size=8, location=(0, 0, 0))
+    plane = bpy.context.object
+    bpy.ops.mesh.primitive_cube_add(size=0.8, location=(0.6, 0.4, 0.6))
+    box = bpy.context.object
+    mat = bpy.data.materials.new("White")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.clear()
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    dif = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    dif.inputs["Color"].default_value = (0.8, 0.8, 0.8, 1.0)
+    nt.links.new(dif.outputs[0], out.inputs["Surface"])
+    for ob in (plane, box):
+        ob.data.materials.append(mat)
+    sc.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0, 0, 0, 1)
+    data = bpy.data.lights.new(kind, kind)
+    ob = bpy.data.objects.new(kind, data)
+    sc.collection.objects.link(ob)
+    ob.location = (-0.5, -0.3, 3.0)
+    ob.rotation_euler = (math.radians(15), math.radians(-10), 0)
+    if kind == "SUN":
+        data.energy = 3.0
+        data.angle = 0.0
+    else:
+        data.energy = 300.0
+        if kind == "AREA":
+            data.size = 0.05
+        else:
+            data.shadow_soft_size = 0.0
+    if kind == "SPOT":
+        data.spot_size = math.radians(70)
+        data.spot_blend = 0.3
+    cam = sc.camera
+    cam.location = (0.0, -6.0, 5.0)
+    cam.rotation_euler = (math.radians(50), 0.0, 0.0)
+
+
+def light_case(args, kind, tolerance):
+    sc = h.reset_scene()
+    _light_scene(sc, kind)
+    ours = h.render_rendergirl(sc, args.work, "light_" + kind.lower(), samples=1)
+    cyc = h.render_cycles(sc, args.work, "light_" + kind.lower(), samples=16)
+    a, b = ours["rgba"][..., :3].mean(axis=-1), cyc["rgba"][..., :3].mean(axis=-1)
+    lit = (a > 0.02) & (b > 0.02)
+    check(lit.mean() > 0.05, "%s light: a good part of the image is lit in both (%.0f %%)" % (kind, 100 * lit.mean()))
+    ratio = a[lit].mean() / b[lit].mean()
+    print("  %s: mean lit radiance RenderGirl %.4f, Cycles %.4f, ratio %.3f" % (kind, a[lit].mean(), b[lit].mean(), ratio))
+    check(abs(ratio - 1.0) <= tolerance, "%s light: brightness matches Cycles within %.0f %% (ratio %.3f)"
+          % (kind, 100 * tolerance, ratio))
+    # Shadows and the lit area: pixels dark in one and bright in the other are edges only.
+    # A quarter of the median separates direct light from shadow (Cycles adds bounced light there).
+    bright_a, bright_b = a > 0.25 * np.median(a[lit]), b > 0.25 * np.median(b[lit])
+    diff = (bright_a != bright_b) & ~(h.edges(bright_a) | h.edges(bright_b))
+    check(diff.mean() <= 0.01, "%s light: lit and shadowed regions agree with Cycles off the edges (%.2f %%)"
+          % (kind, 100 * diff.mean()))
+
+
+@case
+def light_point(args):
+    light_case(args, "POINT", 0.05)
+
+
+@case
+def light_sun(args):
+    light_case(args, "SUN", 0.05)
+
+
+@case
+def light_spot(args):
+    # Cycles 3.4 also weights spots by the cosine to their axis; 4.x does not, nor does the core.
+    light_case(args, "SPOT", 0.03 if bpy.app.version >= (4, 0, 0) else 0.10)
+
+
+@case
+def light_area(args):
+    # Approximated as a 90-degree spot with the emitter's on-axis intensity
+    # (docs/BLENDER.md): within 11 % of Cycles 4.5; Cycles 3.4 renders the
+    # same area light about 30 % darker, hence its wider band.
+    light_case(args, "AREA", 0.15 if bpy.app.version >= (4, 0, 0) else 0.45)
+
+
+@case
+def smooth_normals(args):
+    sc = h.reset_scene()
+    bpy.data.objects.remove(bpy.data.objects["Cube"])
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=24, ring_count=12, radius=1.5)
+    bpy.ops.object.shade_smooth()
+    ours = h.render_rendergirl(sc, args.work, "smooth", normal=True)
+    cyc = h.render_cycles(sc, args.work, "smooth", normal=True)
+    a, b = ours["depth"] < h.BACKGROUND, cyc["depth"] < h.BACKGROUND
+    inner = a & b & ~(h.edges(a) | h.edges(b))
+    na, nb = ours["normal"][inner], cyc["normal"][inner]
+    cosang = np.clip((na * nb).sum(-1) / (np.linalg.norm(na, axis=-1) * np.linalg.norm(nb, axis=-1)), -1, 1)
+    angle = np.degrees(np.arccos(cosang))
+    print("  normal vs Cycles: median %.3f deg, 99th percentile %.3f deg" % (np.median(angle), np.percentile(angle, 99)))
+    # Cycles averages its jittered samples' normals over the pixel, so a fraction
+    # of a degree separates it from the pixel-centre normal; flat faces would
+    # differ by up to half a facet (7.5 degrees) across each face.
+    check(np.percentile(angle, 99) < 3.0, "smooth normals match Cycles' Normal pass (p99 < 3 degrees)")
+    check(np.median(angle) < 1.0, "interpolated, not flat, normals (median %.3f deg < 1)" % np.median(angle))
+
+
+@case
+def animation(args):
+    sc = h.reset_scene()
+    cube = bpy.data.objects["Cube"]
+    cube.location = (-1.5, 0, 0)
+    cube.keyframe_insert("location", frame=1)
+    cube.location = (1.5, 0, 0)
+    cube.keyframe_insert("location", frame=2)
+    sc.frame_start, sc.frame_end = 1, 2
+    sc.render.engine = "RENDERGIRL"
+    sc.rendergirl.device = "CPU"
+    sc.render.image_settings.file_format = "PNG"
+    sc.render.use_file_extension = True
+    sc.render.filepath = os.path.join(args.work, "anim_")
+    bpy.context.view_layer.use_pass_z = False
+    bpy.ops.render.render(animation=True)
+    frames = [os.path.join(args.work, "anim_%04d.png" % f) for f in (1, 2)]
+    check(all(os.path.exists(f) for f in frames), "the animation wrote frames 1 and 2")
+    xs = []
+    for f in frames:
+        img = bpy.data.images.load(f)
+        px = np.array(img.pixels[:], dtype=np.float32).reshape(img.size[1], img.size[0], 4)
+        lum = px[..., :3].mean(-1)
+        mask = lum > lum.mean() + 0.1
+        xs.append(np.nonzero(mask)[1].mean())
+    print("  cube centroid x: frame 1 %.1f px, frame 2 %.1f px" % tuple(xs))
+    check(xs[1] - xs[0] > 10, "the cube moves right between the frames, as keyed")
+
+
+@case
+def cancel(args):
+    sc = h.reset_scene()
+    from rendergirl import engine
+    sc.render.engine = "RENDERGIRL"
+    sc.rendergirl.device = "CPU"
+    sc.rendergirl.samples = 1024
+    sc.render.resolution_x, sc.render.resolution_y = 320, 240
+    sc.render.filepath = os.path.join(args.work, "cancel.png")
+    state = {"render_start": None, "break_at": None, "written": False, "returned": None}
+    orig_write = engine.RenderGirlEngine.write_result
+    orig_cancelled = engine.RenderGirlEngine.cancelled
+
+    def fake_break(self):
+        now = time.monotonic()
+        if state["render_start"] is None:
+            state["render_start"] = now
+        # Let the render get under way (kernels compiled, launches running), then press Esc.
+        if now - state["render_start"] > 1.0:
+            if state["break_at"] is None:
+                state["break_at"] = now
+            return True
+        return False
+
+    def fake_write(self, *a):
+        state["written"] = True
+
+    engine.RenderGirlEngine.cancelled = fake_break
+    engine.RenderGirlEngine.write_result = fake_write
+    try:
+        bpy.ops.render.render(write_still=False)
+        state["returned"] = time.monotonic()
+    finally:
+        engine.RenderGirlEngine.cancelled = orig_cancelled
+        engine.RenderGirlEngine.write_result = orig_write
+    check(state["break_at"] is not None, "test_break was polled while rendering 1024 samples")
+    check(not state["written"], "a cancelled render writes no result")
+    print("  cancel latency: %.0f ms from test_break() returning True to render() returning"
+          % ((state["returned"] - state["break_at"]) * 1000.0))
+
+
+def rss_mib():
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return 0.0
+
+
+@case
+def rerender_and_unregister(args):
+    sc = h.reset_scene()
+    sc.render.engine = "RENDERGIRL"
+    sc.rendergirl.device = "CPU"
+    sc.render.filepath = os.path.join(args.work, "rerender.png")
+    sizes = []
+    for i in range(12):
+        bpy.data.objects["Cube"].location.x = 0.1 * i  # a change each time: new export, new upload
+        bpy.ops.render.render(write_still=False)
+        sizes.append(rss_mib())
+    print("  RSS after renders 3, 6, 12: %.1f, %.1f, %.1f MiB" % (sizes[2], sizes[5], sizes[11]))
+    check(sizes[11] - sizes[2] < 24.0, "nine more renders grow the process by under 24 MiB (%.1f)"
+          % (sizes[11] - sizes[2]))
+    import rendergirl
+    from rendergirl import native
+    check(native.session is not None and native.session.is_open, "the session stays open between renders")
+    rendergirl.unregister()
+    check(native.session is None, "unregister shuts the core down")
+    from rendergirl import engine
+    check(not engine.RenderGirlEngine.is_registered, "unregister removes the engine")
+    rendergirl.register()
+
+
+@case
+def error_path(args):
+    """The add-on without its native module, and with a broken one: preferences
+    register and say why; the engine does not."""
+    src = os.path.join(h.ADDON_PARENT, "rendergirl")
+    results = {}
+    for variant in ("missing", "broken"):
+        root = os.path.join(args.work, "addon_" + variant)
+        shutil.rmtree(root, ignore_errors=True)
+        pkg = os.path.join(root, "rendergirl_" + variant)
+        shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("_rendergirl*", "__pycache__"))
+        if variant == "broken":
+            with open(os.path.join(pkg, "_rendergirl.cpython-311-x86_64-linux-gnu.so"), "wb") as f:
+                f.write(b"not an ELF file")
+        sys.path.insert(0, root)
+        mod = __import__("rendergirl_" + variant)
+        mod.register()
+        prefs = mod.ui.RenderGirlPreferences
+        results[variant] = mod.native.error
+        print("  %s: %s" % (variant, mod.native.error))
+        check(prefs.is_registered, "%s module: the preferences still register" % variant)
+        check(not hasattr(bpy.types.Scene, "rendergirl_" + variant) and mod._engine_registered is False,
+              "%s module: no render engine is registered" % variant)
+        mod.unregister()
+        check(not prefs.is_registered, "%s module: unregister removes the preferences" % variant)
+    check("missing" in results["missing"] and "Python 3.11" in results["missing"],
+          "a missing module is reported as missing, with Blender's Python version")
+    check("could not be loaded" in results["broken"] and "_rendergirl" in results["broken"],
+          "a broken module is reported with the loader's reason")
+
+
+@case
+def install_zip(args):
+    """Installs the built zip the way a user does and renders the default cube with it."""
+    check(args.zip and os.path.exists(args.zip), "the add-on zip exists (%s)" % args.zip)
+    import addon_utils
+    h.reset_scene()
+    if bpy.app.version >= (4, 2, 0):
+        bpy.ops.extensions.package_install_files(filepath=args.zip, repo="user_default", enable_on_install=True)
+        module = "bl_ext.user_default.rendergirl"
+    else:
+        bpy.ops.preferences.addon_install(filepath=args.zip, overwrite=True)
+        module = "rendergirl"
+        addon_utils.enable(module, default_set=True)
+    check(module in bpy.context.preferences.addons, "Blender enabled %s from the zip" % module)
+    sc = bpy.context.scene
+    sc.render.engine = "RENDERGIRL"
+    sc.rendergirl.device = "CPU"
+    ours = h.render_rendergirl(sc, args.work, "install_zip")
+    check((ours["depth"] < h.BACKGROUND).mean() > 0.05, "the installed add-on renders the cube")
+    addon_utils.disable(module)
+
+
+def main():
+    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
+    p = argparse.ArgumentParser()
+    p.add_argument("case", choices=sorted(CASES))
+    p.add_argument("--work", required=True)
+    p.add_argument("--console")
+    p.add_argument("--zip")
+    args = p.parse_args(argv)
+    os.makedirs(args.work, exist_ok=True)
+    print("Blender %s, case %s" % (bpy.app.version_string, args.case))
+    if args.case not in ("error_path", "install_zip"):
+        h.reset_scene()
+        h.load_addon()
+    CASES[args.case](args)
+    print("PASS %s" % args.case)
+    addon = sys.modules.get("rendergirl")
+    if addon is not None and getattr(addon, "_engine_registered", False):
+        addon.unregister()
+
+
+if __name__ == "__main__":
+    # The bpy module can hang in its own exit handlers after writing images
+    # (a static's destructor waits on its file-closing thread), so the result
+    # is the exit code here, given once everything is flushed.
+    code = 0
+    try:
+        main()
+    except BaseException:
+        import traceback
+        traceback.print_exc()
+        code = 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
