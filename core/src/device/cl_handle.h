@@ -25,6 +25,15 @@ void Check(cl_int code, const char* call);
 /// cannot be produced on demand). count 0 disarms.
 void InjectFailure(const char* call, cl_int code, int count = 1);
 
+/// Like InjectFailure, but only Check() calls made on a thread tagged `tag`
+/// (SetThreadTag) count, and the first `skip` of them pass: one device of a
+/// multi-device render fails, mid-frame. count 0 disarms.
+void InjectFailureOn(int tag, const char* call, cl_int code, int skip = 0, int count = 1);
+
+/// Tags this thread's Check() calls for InjectFailureOn (the renderer tags each
+/// device's thread with the device's position in Renderer::Devices()); -1 none.
+void SetThreadTag(int tag);
+
 /// Owns one OpenCL object; releases it exactly once.
 template <typename T, cl_int (*Release)(T)>
 class Handle {
@@ -74,6 +83,8 @@ using Program = Handle<cl_program, clReleaseProgram>;
 using Kernel = Handle<cl_kernel, clReleaseKernel>;
 using Memory = Handle<cl_mem, clReleaseMemObject>;
 using Event = Handle<cl_event, clReleaseEvent>;
+/// A sub-device made by clCreateSubDevices (root devices need no release).
+using SubDevice = Handle<cl_device_id, clReleaseDevice>;
 
 /// A platform/device pair found by enumeration.
 struct DeviceRef {

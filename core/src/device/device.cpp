@@ -70,8 +70,12 @@ struct Injection {
   std::string call;
   cl_int code = CL_SUCCESS;
   int remaining = 0;
+  int tag = -1;   // InjectFailureOn: only this thread tag; -1 any thread
+  int skip = 0;   // matching calls still to pass
   std::atomic<bool> armed{false};
 };
+
+thread_local int t_threadTag = -1;
 
 Injection& Injected() {
   static Injection injection;
@@ -86,16 +90,35 @@ void InjectFailure(const char* call, cl_int code, int count) {
   i.call = call ? call : "";
   i.code = code;
   i.remaining = count;
+  i.tag = -1;
+  i.skip = 0;
   i.armed.store(count > 0);
 }
+
+void InjectFailureOn(int tag, const char* call, cl_int code, int skip, int count) {
+  Injection& i = Injected();
+  std::lock_guard lock(i.mutex);
+  i.call = call ? call : "";
+  i.code = code;
+  i.remaining = count;
+  i.tag = tag;
+  i.skip = std::max(skip, 0);
+  i.armed.store(count > 0);
+}
+
+void SetThreadTag(int tag) { t_threadTag = tag; }
 
 void Check(cl_int code, const char* call) {
   if (Injected().armed.load(std::memory_order_relaxed)) {
     Injection& i = Injected();
     std::lock_guard lock(i.mutex);
-    if (i.remaining > 0 && i.call == call) {
-      code = i.code;
-      i.armed.store(--i.remaining > 0);
+    if (i.remaining > 0 && i.call == call && (i.tag < 0 || i.tag == t_threadTag)) {
+      if (i.skip > 0) {
+        --i.skip;
+      } else {
+        code = i.code;
+        i.armed.store(--i.remaining > 0);
+      }
     }
   }
   if (code == CL_SUCCESS) return;
@@ -213,6 +236,62 @@ uint32_t SelectDevice(const std::vector<DeviceInfo>& devices, const std::string&
     if (Lower(d.name).find(want) != std::string::npos || Lower(d.platform).find(want) != std::string::npos)
       return d.index;
   throw Error(fmt::format("unknown device '{}'; {}", spec, DescribeDevices(devices)));
+}
+
+namespace {
+
+std::string Trim(const std::string& s) {
+  size_t b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+// "NAME/N" with N a small count: the sub-device form. Device names with a
+// slash followed by a large number ("RX 6800/6800") stay names.
+bool SplitParts(const std::string& entry, std::string* base, uint32_t* parts) {
+  size_t slash = entry.rfind('/');
+  if (slash == std::string::npos || slash == 0 || slash + 1 >= entry.size() || entry.size() - slash > 4) return false;
+  const std::string count = entry.substr(slash + 1);
+  if (!std::all_of(count.begin(), count.end(), [](unsigned char c) { return std::isdigit(c); })) return false;
+  *base = Trim(entry.substr(0, slash));
+  *parts = static_cast<uint32_t>(std::stoul(count));
+  return true;
+}
+
+}  // namespace
+
+bool IsMultiDeviceSpec(const std::string& spec) {
+  std::string base;
+  uint32_t parts = 0;
+  return Lower(Trim(spec)) == "all" || spec.find(',') != std::string::npos || SplitParts(Trim(spec), &base, &parts);
+}
+
+std::vector<DeviceChoice> SelectDevices(const std::vector<DeviceInfo>& devices, const std::string& spec) {
+  if (!IsMultiDeviceSpec(spec)) return {DeviceChoice{SelectDevice(devices, spec), 1, 0}};
+  if (devices.empty())
+    throw Error("no OpenCL platform or device found (install an OpenCL driver, e.g. Debian's pocl-opencl-icd)");
+  std::vector<DeviceChoice> out;
+  for (size_t start = 0; start <= spec.size();) {
+    size_t comma = spec.find(',', start);
+    if (comma == std::string::npos) comma = spec.size();
+    const std::string entry = Trim(spec.substr(start, comma - start));
+    start = comma + 1;
+    if (entry.empty()) throw Error(fmt::format("empty entry in device list '{}'", spec));
+    if (Lower(entry) == "all") {
+      for (const auto& d : devices) out.push_back({d.index, 1, 0});
+      continue;
+    }
+    std::string base = entry;
+    uint32_t parts = 1;
+    if (SplitParts(entry, &base, &parts)) {
+      if (parts == 0 || base.empty())
+        throw Error(fmt::format("device list entry '{}': expected DEVICE/N with N at least 1", entry));
+      if (Lower(base) == "all")
+        throw Error(fmt::format("device list entry '{}': split one device (e.g. cpu/{}), not all", entry, parts));
+    }
+    const uint32_t index = SelectDevice(devices, base);
+    for (uint32_t p = 0; p < parts; ++p) out.push_back({index, parts, p});
+  }
+  return out;
 }
 
 }  // namespace rg
