@@ -19,6 +19,18 @@ namespace rg {
 /// Receives the completed fraction (0..1) after each launch, on the render thread.
 using ProgressFn = std::function<void(float fraction)>;
 
+/// One device's share of the last render (see RenderStats::devices).
+struct DeviceRenderStats {
+  std::string name;          ///< DeviceInfo::name of the device
+  uint32_t rows = 0;         ///< image rows it rendered to the end (all their samples)
+  uint64_t samples = 0;      ///< pixel samples it rendered, bands it lost to a failure included
+  uint32_t bands = 0;        ///< bands of rows it took
+  double kernelMs = 0.0;     ///< sum of its profiled kernel times
+  double busyMs = 0.0;       ///< host clock around its bands (launches, waits and read-back)
+  double uploadMs = 0.0;     ///< its scene upload (0 once cached)
+  bool failed = false;       ///< it failed mid-frame; its rows went to the other devices
+};
+
 /// Timing and counts of the last render.
 struct RenderStats {
   double uploadMs = 0.0;
@@ -30,9 +42,26 @@ struct RenderStats {
   uint64_t shadowRays = 0;     ///< shadow rays traced (only with RenderSettings::countRays)
   uint64_t secondaryRays = 0;  ///< reflection and refraction rays (only with RenderSettings::countRays)
   uint32_t launches = 0;
+  /// Per device, in Devices() order (one entry on one device). On several
+  /// devices kernelMs and launches are sums over them, uploadMs the slowest
+  /// device's upload, launchMs the wall time of the shared band phase.
+  std::vector<DeviceRenderStats> devices;
 };
 
-/// Renders SceneSnapshots through OpenCL on one device. No OpenCL work is done
+/// How Render() shares a frame among several devices. The default balances by
+/// each device's measured speed; the fixed forms are for tests and experiments.
+/// The image is the same whatever the split.
+struct DeviceSplit {
+  /// Rows of every band each device takes (Devices() order); 0 or absent: sized from its speed.
+  std::vector<uint32_t> bandRows;
+  /// When not empty: device i renders rowShares[i] consecutive rows (they must add up to the
+  /// height), cut into bands of bandRows[i]; a device takes rows of another only when that one fails.
+  std::vector<uint32_t> rowShares;
+};
+
+/// Renders SceneSnapshots through OpenCL on one device or several (Open("all"),
+/// Open("0,2")): each device renders bands of rows with all their samples, so
+/// the image is the same whatever the split. No OpenCL work is done
 /// in the destructor's absence of Shutdown(): call Shutdown() (or let the
 /// RenderGirlShared facade do so) before the ICD loader unloads.
 class Renderer {
@@ -44,15 +73,23 @@ class Renderer {
 
   /// Opens the device chosen by `spec` (see SelectDevice), builds (or loads from
   /// the on-disk cache) the kernels. Throws rg::Error with the compiler log on a
-  /// build failure, or naming the spec when no device matches.
+  /// build failure, or naming the spec when no device matches. A spec naming
+  /// several devices (see SelectDevices: "all", "0,2", "cpu/2") opens one
+  /// context and queue on each; one that fails to open is left out with a
+  /// warning, and Open() throws only when none opens.
   void Open(const std::string& spec = {});
   /// True after a successful Open().
   bool IsOpen() const;
-  /// The open device; throws when none is open.
+  /// The open device (the first of several); throws when none is open.
   const DeviceInfo& Device() const;
+  /// Every open device, in the order Render() numbers them (empty when closed).
+  /// A device that fails mid-frame is released and leaves this list.
+  std::vector<DeviceInfo> Devices() const;
+  /// How the next renders share rows among several devices; kept across Open().
+  void SetDeviceSplit(DeviceSplit split);
   /// Releases every OpenCL object. Idempotent.
   void Shutdown();
-  /// True when the last Open() loaded its program from the on-disk cache.
+  /// True when the last Open() loaded its program from the on-disk cache (on every device).
   bool KernelsFromCache() const;
   /// Treats the device as having at most `bytes` of memory and of single
   /// allocation (0, the default: what the device reports); kept across Open().
@@ -65,6 +102,11 @@ class Renderer {
   /// Frame::complete false. When an OpenCL call fails (rg::Error::ClCode() is
   /// not 0, e.g. a lost device) every OpenCL object is released and IsOpen()
   /// turns false: Open() again to go on. Trace() and TimeTraceOnly() do the same.
+  /// On several devices a device that fails mid-frame is released with a
+  /// warning naming it and its rows are rendered by the others; Render() throws
+  /// (as above) only when every device failed. `progress` is called on the
+  /// thread that called Render(), with the work done over all devices.
+  /// Trace(), TimeTraceOnly() and ProbeLayout() use the first device.
   Frame Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                const ProgressFn& progress = {});
   /// Closest (or any, with anyHit) hits of arbitrary rays; for tests and benchmarks.
@@ -82,7 +124,8 @@ class Renderer {
   std::vector<uint32_t> ProbeLayout();
 
  private:
-  void OpenDevice(uint32_t index, const DeviceInfo& info);
+  Frame RenderSeveral(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
+                      const ProgressFn& progress);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
 };

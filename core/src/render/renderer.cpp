@@ -5,6 +5,7 @@
 
 #include "device/cl_handle.h"
 #include "device/program.h"
+#include "render/band_queue.h"
 #include "shared/rg_probe.h"
 
 #include <fmt/format.h>
@@ -14,7 +15,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <thread>
 
 namespace rg {
 namespace {
@@ -27,7 +31,7 @@ double MsSince(Clock::time_point start) {
 
 // Launches are sized to take about this long, so progress is smooth, a cancel
 // lands within ~100 ms and no launch comes near a GPU watchdog.
-constexpr double kTargetLaunchMs = 40.0;
+constexpr double kTargetLaunchMs = BandQueue::kTargetLaunchMs;
 constexpr size_t kTile = 8;  // RG_TILE of kernels/rg_render.cl
 
 size_t RoundUp(size_t v, size_t m) { return (v + m - 1) / m * m; }
@@ -90,19 +94,18 @@ auto ReleaseOnDeviceError(Renderer& renderer, F&& work) -> decltype(work()) {
   }
 }
 
-}  // namespace
-
-struct Renderer::Impl {
+// One open device: its context, queue, kernels and uploaded scene. A render
+// on several devices has one per device, each used by one thread at a time.
+struct DeviceSlot {
   DeviceInfo info;
   cl::DeviceRef ref;
+  cl::SubDevice subDevice;  // set when ref.device is a sub-device; outlives the context
   cl::Context context;
   cl::Queue queue;
   cl::Program program;
   cl::Kernel render, aov, traceCamera, traceRays, probe;
-  std::atomic<bool> cancel{false};
   bool fromCache = false;
   uint64_t memoryLimit = 0;  // SetMemoryLimit; 0 = as reported
-  RenderStats stats;
 
   struct SceneBuffers {
     cl::Memory top, bottom, tris, meshes, instances, faces, normals, materials, lights;
@@ -179,15 +182,13 @@ struct Renderer::Impl {
     return m;
   }
 
-  void UploadScene(const SceneSnapshot& s, uint64_t frameBytes, uint64_t largestFrameBuffer) {
+  // Returns the upload's milliseconds (0 when the scene is already there).
+  double UploadScene(const SceneSnapshot& s, uint64_t frameBytes, uint64_t largestFrameBuffer) {
     auto start = Clock::now();
     uint64_t key = SnapshotKey(s);
     uint64_t bytes = s.SceneBytes() + s.BvhBytes();
     CheckFits(bytes, frameBytes, std::max(LargestArray(s), largestFrameBuffer));
-    if (scene.valid && scene.key == key) {
-      stats.uploadMs = 0.0;
-      return;
-    }
+    if (scene.valid && scene.key == key) return 0.0;
     scene = SceneBuffers{};
     SceneBuffers b;
     const bool ordered = s.mode == BvhMode::Ordered;
@@ -211,8 +212,9 @@ struct Renderer::Impl {
     b.bytes = bytes;
     b.valid = true;
     scene = std::move(b);
-    stats.uploadMs = MsSince(start);
-    LogInfo("uploaded {} of scene and BVH to {} in {:.1f} ms", MiB(bytes), info.name, stats.uploadMs);
+    const double ms = MsSince(start);
+    LogInfo("uploaded {} of scene and BVH to {} in {:.1f} ms", MiB(bytes), info.name, ms);
+    return ms;
   }
 
   RgRenderParams BaseParams(const RgCamera& camera, const RenderSettings& settings) const {
@@ -284,8 +286,8 @@ struct Renderer::Impl {
     return static_cast<double>(t1 - t0) * 1e-6;
   }
 
-  void Read(cl_mem m, size_t bytes, void* out) {
-    cl::Check(clEnqueueReadBuffer(queue.Get(), m, CL_TRUE, 0, bytes, out, 0, nullptr, nullptr),
+  void Read(cl_mem m, size_t bytes, void* out, size_t offset = 0) {
+    cl::Check(clEnqueueReadBuffer(queue.Get(), m, CL_TRUE, offset, bytes, out, 0, nullptr, nullptr),
               "clEnqueueReadBuffer");
   }
 
@@ -293,6 +295,84 @@ struct Renderer::Impl {
     float zero = 0.0f;
     cl::Check(clEnqueueFillBuffer(queue.Get(), m, &zero, sizeof zero, 0, bytes, 0, nullptr, nullptr),
               "clEnqueueFillBuffer");
+  }
+
+  // Context, queue and kernels on `ref` (a root device or a sub-device).
+  void Open() {
+    cl_int err = CL_SUCCESS;
+    cl_context_properties props[] = {CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(ref.platform), 0};
+    context = cl::Context(clCreateContext(props, 1, &ref.device, nullptr, nullptr, &err));
+    cl::Check(err, "clCreateContext");
+    queue = cl::Queue(clCreateCommandQueue(context.Get(), ref.device, CL_QUEUE_PROFILING_ENABLE, &err));
+    cl::Check(err, "clCreateCommandQueue");
+    std::string source = cl::LoadKernelSource("rg_render.cl");
+    // GPUs read nodes and triangles in 16-byte loads; PoCL's work-item
+    // vectoriser measured faster with one load per field (kernels/shared/rg_traverse.h).
+    std::string options = "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt";
+    bool vectorLoads = info.type == "gpu";
+    if (const char* e = std::getenv("RENDERGIRL_VECTOR_LOADS"); e && *e) vectorLoads = std::string(e) != "0";
+    if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
+    auto built = cl::BuildProgram(context.Get(), ref.device, ref.platform, source, options);
+    program = std::move(built.program);
+    fromCache = built.fromCache;
+    render = MakeKernel("rg_render_pass");
+    aov = MakeKernel("rg_aov");
+    traceCamera = MakeKernel("rg_trace_camera");
+    traceRays = MakeKernel("rg_trace_rays");
+    probe = MakeKernel("rg_probe");
+    LogInfo("device [{}] {} ({}), kernels {} in {:.0f} ms", info.index, info.name, info.platform,
+            built.fromCache ? "from cache" : "compiled", built.buildMs);
+  }
+};
+
+// Device `choice.part` of `choice.parts` equal sub-devices of `ref`.
+void MakeSubDevice(DeviceSlot& slot, const DeviceChoice& choice) {
+  cl_uint units = 0;
+  cl::Check(clGetDeviceInfo(slot.ref.device, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof units, &units, nullptr),
+            "clGetDeviceInfo");
+  if (choice.parts > units)
+    throw Error(fmt::format("{} has {} compute units and cannot be split into {} sub-devices", slot.info.name, units,
+                            choice.parts));
+  const cl_device_partition_property props[] = {CL_DEVICE_PARTITION_EQUALLY,
+                                                static_cast<cl_device_partition_property>(units / choice.parts), 0};
+  cl_uint made = 0;
+  cl_int err = clCreateSubDevices(slot.ref.device, props, 0, nullptr, &made);
+  if (err != CL_SUCCESS || made < choice.parts)
+    throw Error(fmt::format("{} cannot be split into {} equal sub-devices ({})", slot.info.name, choice.parts,
+                            err != CL_SUCCESS ? cl::ErrorName(err) : "too few made"),
+                err, "clCreateSubDevices");
+  std::vector<cl_device_id> ids(made);
+  cl::Check(clCreateSubDevices(slot.ref.device, props, made, ids.data(), nullptr), "clCreateSubDevices");
+  for (cl_uint i = 0; i < made; ++i)
+    if (i != choice.part) clReleaseDevice(ids[i]);
+  slot.subDevice = cl::SubDevice(ids[choice.part]);
+  slot.ref.device = ids[choice.part];
+  slot.info.name += fmt::format(" ({}/{})", choice.part + 1, choice.parts);
+  slot.info.computeUnits = units / choice.parts;
+}
+
+// What one device's thread did during a render on several devices.
+struct SlotResult {
+  DeviceRenderStats stats;
+  uint64_t counted[3] = {0, 0, 0};
+  double readbackMs = 0.0;
+  uint32_t launches = 0;
+  std::exception_ptr error;
+  bool clError = false;
+};
+
+}  // namespace
+
+struct Renderer::Impl {
+  std::vector<std::unique_ptr<DeviceSlot>> slots;
+  std::atomic<bool> cancel{false};
+  uint64_t memoryLimit = 0;  // SetMemoryLimit; 0 = as reported
+  DeviceSplit split;
+  RenderStats stats;
+
+  DeviceSlot& First() {
+    if (slots.empty()) throw Error("no OpenCL device is open");
+    return *slots.front();
   }
 };
 
@@ -302,70 +382,75 @@ Renderer::Renderer() : m_impl(std::make_unique<Impl>()) {}
 // the facades leak theirs instead at static destruction (see facades.cpp).
 Renderer::~Renderer() = default;
 
-bool Renderer::IsOpen() const { return static_cast<bool>(m_impl->context); }
+bool Renderer::IsOpen() const { return !m_impl->slots.empty(); }
 
 const DeviceInfo& Renderer::Device() const {
   if (!IsOpen()) throw Error("no OpenCL device is open");
-  return m_impl->info;
+  return m_impl->slots.front()->info;
 }
 
+std::vector<DeviceInfo> Renderer::Devices() const {
+  std::vector<DeviceInfo> out;
+  for (const auto& s : m_impl->slots) out.push_back(s->info);
+  return out;
+}
+
+void Renderer::SetDeviceSplit(DeviceSplit split) { m_impl->split = std::move(split); }
+
 void Renderer::Shutdown() {
-  Impl& d = *m_impl;
-  d.scene = Impl::SceneBuffers{};
-  d.render.Reset();
-  d.aov.Reset();
-  d.traceCamera.Reset();
-  d.traceRays.Reset();
-  d.probe.Reset();
-  d.program.Reset();
-  d.queue.Reset();
-  d.context.Reset();
+  // Each slot releases its scene, kernels, program, queue, context, then its sub-device.
+  m_impl->slots.clear();
 }
 
 void Renderer::Open(const std::string& spec) {
   auto devices = ListDevices();
-  uint32_t index = SelectDevice(devices, spec);
+  const std::vector<DeviceChoice> choices = SelectDevices(devices, spec);
   Shutdown();
-  try {
-    OpenDevice(index, devices[index]);
-  } catch (...) {
-    Shutdown();  // never leave a half-open device behind
-    throw;
+  auto refs = cl::EnumerateDevices();
+  auto openOne = [&](const DeviceChoice& choice) {
+    auto slot = std::make_unique<DeviceSlot>();
+    slot->info = devices.at(choice.index);
+    slot->ref = refs.at(choice.index);
+    slot->memoryLimit = m_impl->memoryLimit;
+    if (choice.parts > 1) MakeSubDevice(*slot, choice);
+    slot->Open();
+    m_impl->slots.push_back(std::move(slot));
+  };
+  if (choices.size() == 1 && choices[0].parts == 1) {
+    try {
+      openOne(choices[0]);
+    } catch (...) {
+      Shutdown();  // never leave a half-open device behind
+      throw;
+    }
+    return;
   }
+  // Several devices: one that cannot be opened (a broken driver, a failed
+  // build) is left out, so "all" still renders on the others.
+  std::exception_ptr first;
+  for (const DeviceChoice& choice : choices) {
+    try {
+      openOne(choice);
+    } catch (const Error& e) {
+      if (!first) first = std::current_exception();
+      LogWarning("device [{}] {} left out: {}", choice.index, devices.at(choice.index).name, e.what());
+    }
+  }
+  if (m_impl->slots.empty()) std::rethrow_exception(first);
+  std::string names;
+  for (const auto& s : m_impl->slots) names += (names.empty() ? "" : ", ") + s->info.name;
+  LogInfo("{} devices open: {}", m_impl->slots.size(), names);
 }
 
-void Renderer::OpenDevice(uint32_t index, const DeviceInfo& info) {
-  Impl& d = *m_impl;
-  d.info = info;
-  d.ref = cl::EnumerateDevices().at(index);
-  cl_int err = CL_SUCCESS;
-  cl_context_properties props[] = {CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(d.ref.platform), 0};
-  d.context = cl::Context(clCreateContext(props, 1, &d.ref.device, nullptr, nullptr, &err));
-  cl::Check(err, "clCreateContext");
-  d.queue = cl::Queue(clCreateCommandQueue(d.context.Get(), d.ref.device, CL_QUEUE_PROFILING_ENABLE, &err));
-  cl::Check(err, "clCreateCommandQueue");
-  std::string source = cl::LoadKernelSource("rg_render.cl");
-  // GPUs read nodes and triangles in 16-byte loads; PoCL's work-item
-  // vectoriser measured faster with one load per field (kernels/shared/rg_traverse.h).
-  std::string options = "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt";
-  bool vectorLoads = info.type == "gpu";
-  if (const char* e = std::getenv("RENDERGIRL_VECTOR_LOADS"); e && *e) vectorLoads = std::string(e) != "0";
-  if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
-  auto built = cl::BuildProgram(d.context.Get(), d.ref.device, d.ref.platform, source, options);
-  d.program = std::move(built.program);
-  d.fromCache = built.fromCache;
-  d.render = d.MakeKernel("rg_render_pass");
-  d.aov = d.MakeKernel("rg_aov");
-  d.traceCamera = d.MakeKernel("rg_trace_camera");
-  d.traceRays = d.MakeKernel("rg_trace_rays");
-  d.probe = d.MakeKernel("rg_probe");
-  LogInfo("device [{}] {} ({}), kernels {} in {:.0f} ms", d.info.index, d.info.name, d.info.platform,
-          built.fromCache ? "from cache" : "compiled", built.buildMs);
+bool Renderer::KernelsFromCache() const {
+  const auto& slots = m_impl->slots;
+  return !slots.empty() && std::all_of(slots.begin(), slots.end(), [](const auto& s) { return s->fromCache; });
 }
 
-bool Renderer::KernelsFromCache() const { return m_impl->fromCache; }
-
-void Renderer::SetMemoryLimit(uint64_t bytes) { m_impl->memoryLimit = bytes; }
+void Renderer::SetMemoryLimit(uint64_t bytes) {
+  m_impl->memoryLimit = bytes;
+  for (auto& s : m_impl->slots) s->memoryLimit = bytes;
+}
 
 void Renderer::Cancel() { m_impl->cancel.store(true); }
 
@@ -374,19 +459,21 @@ const RenderStats& Renderer::LastStats() const { return m_impl->stats; }
 Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                        const ProgressFn& progress) {
   return ReleaseOnDeviceError(*this, [&]() -> Frame {
+    if (m_impl->slots.size() > 1) return RenderSeveral(snapshot, camera, settings, progress);
     ValidateSettings(settings);
     RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
-    Impl& d = *m_impl;
-    if (!IsOpen()) throw Error("no OpenCL device is open");
-    d.cancel.store(false);
+    Impl& impl = *m_impl;
+    DeviceSlot& d = impl.First();
+    RenderStats& stats = impl.stats;
+    impl.cancel.store(false);
     auto start = Clock::now();
-    d.stats = RenderStats{};
+    stats = RenderStats{};
 
     const uint32_t w = settings.width, h = settings.height;
     const size_t pixels = static_cast<size_t>(w) * h;
     const bool wantAov = settings.aovs != kAovNone;
     uint64_t frameBytes = pixels * 16 + (wantAov ? pixels * (4 + 16 + 4 + 4) : 0);
-    d.UploadScene(snapshot, frameBytes, pixels * 16);
+    stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16);
 
     cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
     d.Fill(accum.Get(), pixels * 16);
@@ -419,10 +506,10 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
       d.SetArg(k, 0, params);
       auto t0 = Clock::now();
       double kms = d.LaunchPixels(k, w, n);
-      d.stats.kernelMs += kms;
-      d.stats.launches++;
+      stats.kernelMs += kms;
+      stats.launches++;
       double wall = MsSince(t0);
-      d.stats.launchMs += wall;
+      stats.launchMs += wall;
       nextRows(wall, n);
     };
 
@@ -440,7 +527,7 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
         y0 += n;
         doneWork += static_cast<double>(n) * w;
         report();
-        cancelled = d.cancel.load();
+        cancelled = impl.cancel.load();
       }
       std::vector<float> n4(pixels * 4);
       frame.depth.resize(pixels);
@@ -479,16 +566,16 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
         y0 += n;
         doneWork += static_cast<double>(n) * w;
         report();
-        cancelled = d.cancel.load();
+        cancelled = impl.cancel.load();
       }
     }
-    d.stats.primaryRays = 0;
-    for (uint32_t y = 0; y < h; ++y) d.stats.primaryRays += static_cast<uint64_t>(rowSamples[y]) * w;
-    if (settings.countRays && counted[RG_COUNT_PRIMARY] != d.stats.primaryRays)
+    stats.primaryRays = 0;
+    for (uint32_t y = 0; y < h; ++y) stats.primaryRays += static_cast<uint64_t>(rowSamples[y]) * w;
+    if (settings.countRays && counted[RG_COUNT_PRIMARY] != stats.primaryRays)
       throw Error(fmt::format("ray counters disagree with the launches ({} counted, {} launched)",
-                              counted[RG_COUNT_PRIMARY], d.stats.primaryRays));
-    d.stats.shadowRays = counted[RG_COUNT_SHADOW];
-    d.stats.secondaryRays = counted[RG_COUNT_SECONDARY];
+                              counted[RG_COUNT_PRIMARY], stats.primaryRays));
+    stats.shadowRays = counted[RG_COUNT_SHADOW];
+    stats.secondaryRays = counted[RG_COUNT_SECONDARY];
 
     auto readStart = Clock::now();
     frame.rgba.resize(pixels * 4);
@@ -498,18 +585,263 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
       float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
       for (size_t i = 0; i < static_cast<size_t>(w) * 4; ++i) row[i] *= inv;
     }
-    d.stats.readbackMs = MsSince(readStart);
+    stats.readbackMs = MsSince(readStart);
     frame.complete = !cancelled;
-    d.stats.totalMs = MsSince(start);
-    if (cancelled) LogInfo("render cancelled after {} of {} samples", d.stats.primaryRays, pixels * settings.spp);
+    stats.totalMs = MsSince(start);
+    DeviceRenderStats one;
+    one.name = d.info.name;
+    for (uint32_t y = 0; y < h; ++y) one.rows += rowSamples[y] == settings.spp ? 1u : 0u;
+    one.samples = stats.primaryRays;
+    one.bands = stats.launches;
+    one.kernelMs = stats.kernelMs;
+    one.busyMs = stats.launchMs;
+    one.uploadMs = stats.uploadMs;
+    stats.devices.push_back(std::move(one));
+    if (cancelled) LogInfo("render cancelled after {} of {} samples", stats.primaryRays, pixels * settings.spp);
     return frame;
   });
 }
 
+// Several devices: one thread per device takes bands of rows from a shared
+// queue and renders every sample of a band before the next, so each pixel's
+// samples add up in the same order as on one device and the image does not
+// depend on the split. Each device accumulates into its own full-frame buffer
+// (the kernels index the frame) and reads back only the rows of its bands.
+Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
+                              const ProgressFn& progress) {
+  ValidateSettings(settings);
+  RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
+  Impl& impl = *m_impl;
+  impl.cancel.store(false);
+  auto start = Clock::now();
+  impl.stats = RenderStats{};
+
+  const uint32_t w = settings.width, h = settings.height, spp = settings.spp;
+  const size_t pixels = static_cast<size_t>(w) * h;
+  const bool wantAov = settings.aovs != kAovNone;
+  const uint64_t frameBytes = pixels * 16 + (wantAov ? pixels * (4 + 16 + 4 + 4) : 0);
+  const uint64_t sceneBytes = snapshot.SceneBytes() + snapshot.BvhBytes();
+  const uint64_t largest = std::max<uint64_t>(DeviceSlot::LargestArray(snapshot), pixels * 16);
+
+  // A device too small for the work sits this frame out; with none left the
+  // first refusal is the error, before anything is allocated.
+  std::vector<size_t> active;
+  std::exception_ptr refused;
+  for (size_t i = 0; i < impl.slots.size(); ++i) {
+    try {
+      impl.slots[i]->CheckFits(sceneBytes, frameBytes, largest);
+      active.push_back(i);
+    } catch (const Error& e) {
+      if (!refused) refused = std::current_exception();
+      LogWarning("device [{}] {} sits this frame out: {}", i, impl.slots[i]->info.name, e.what());
+    }
+  }
+  if (active.empty()) std::rethrow_exception(refused);
+  DeviceSplit split = impl.split;
+  if (active.size() != impl.slots.size()) {
+    if (!split.bandRows.empty() || !split.rowShares.empty())
+      LogWarning("the device split is ignored for a frame that not every device renders");
+    split = DeviceSplit{};
+  }
+
+  Frame frame;
+  frame.width = w;
+  frame.height = h;
+  frame.rgba.assign(pixels * 4, 0.0f);
+  if (settings.aovs & kAovDepth) frame.depth.assign(pixels, 0.0f);
+  if (settings.aovs & kAovNormal) frame.normal.assign(pixels * 3, 0.0f);
+  if (settings.aovs & kAovObject) frame.object.assign(pixels, RG_INVALID_ID);
+  if (settings.aovs & kAovTriangle) frame.triangle.assign(pixels, RG_INVALID_ID);
+  std::vector<uint32_t> rowSamples(h, 0);
+
+  BandQueue queue(w, h, spp, static_cast<uint32_t>(active.size()), split.bandRows, split.rowShares, impl.cancel);
+  std::vector<SlotResult> results(active.size());
+
+  // Bands hold disjoint rows, so the threads write disjoint parts of the frame.
+  auto work = [&](size_t q) {
+    DeviceSlot& d = *impl.slots[active[q]];
+    SlotResult& res = results[q];
+    res.stats.name = d.info.name;
+    cl::SetThreadTag(static_cast<int>(active[q]));
+    std::optional<Band> band;
+    try {
+      res.stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16);
+      cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
+      d.Fill(accum.Get(), pixels * 16);
+      cl::Memory counters = d.CreateBuffer(CL_MEM_READ_WRITE, 16);
+      d.Fill(counters.Get(), 16);
+      cl::Memory depth, normal, object, triangle;
+      RgRenderParams params = d.BaseParams(cam, settings);
+      params.count_rays = settings.countRays ? 1u : 0u;
+      if (wantAov) {
+        depth = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
+        normal = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 16);
+        object = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
+        triangle = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
+        cl_uint arg = d.SetSceneArgs(d.aov.Get(), params, true);
+        for (cl_mem m : {depth.Get(), normal.Get(), object.Get(), triangle.Get()}) d.SetArg(d.aov.Get(), arg++, m);
+      }
+      cl_uint arg = d.SetSceneArgs(d.render.Get(), params, true);
+      cl_mem accumMem = accum.Get(), counterMem = counters.Get();
+      d.SetArg(d.render.Get(), arg++, accumMem);
+      d.SetArg(d.render.Get(), arg, counterMem);
+      std::vector<float> n4;
+      while ((band = queue.Take(static_cast<int>(q)))) {
+        const Band b = *band;
+        const auto t0 = Clock::now();
+        const size_t first = static_cast<size_t>(b.y0) * w, count = static_cast<size_t>(b.rows) * w;
+        params.y0 = b.y0;
+        params.rows = b.rows;
+        auto launch = [&](cl_kernel k) {
+          d.SetArg(k, 0, params);
+          res.stats.kernelMs += d.LaunchPixels(k, w, b.rows);
+          res.launches++;
+          queue.AddWork(static_cast<int>(q), count);
+        };
+        if (wantAov) {
+          launch(d.aov.Get());
+          auto readStart = Clock::now();
+          if (settings.aovs & kAovDepth) d.Read(depth.Get(), count * 4, frame.depth.data() + first, first * 4);
+          if (settings.aovs & kAovNormal) {
+            n4.resize(count * 4);
+            d.Read(normal.Get(), count * 16, n4.data(), first * 16);
+            for (size_t i = 0; i < count; ++i)
+              for (int c = 0; c < 3; ++c) frame.normal[(first + i) * 3 + c] = n4[i * 4 + c];
+          }
+          if (settings.aovs & kAovObject) d.Read(object.Get(), count * 4, frame.object.data() + first, first * 4);
+          if (settings.aovs & kAovTriangle)
+            d.Read(triangle.Get(), count * 4, frame.triangle.data() + first, first * 4);
+          res.readbackMs += MsSince(readStart);
+        }
+        uint64_t counted[3] = {0, 0, 0};
+        uint32_t samples = 0;
+        while (samples < spp) {
+          params.sample = samples;
+          launch(d.render.Get());
+          ++samples;
+          res.stats.samples += count;
+          if (settings.countRays) {  // per launch, so 32-bit device counters never wrap
+            uint32_t c[4] = {0, 0, 0, 0};
+            d.Read(counterMem, 16, c);
+            for (int k = 0; k < 3; ++k) counted[k] += c[k];
+            d.Fill(counterMem, 16);
+          }
+          if (impl.cancel.load()) break;
+        }
+        auto readStart = Clock::now();
+        float* rows = frame.rgba.data() + first * 4;
+        d.Read(accumMem, count * 16, rows, first * 16);
+        const float inv = 1.0f / static_cast<float>(samples);
+        for (size_t i = 0; i < count * 4; ++i) rows[i] *= inv;
+        res.readbackMs += MsSince(readStart);
+        for (uint32_t y = b.y0; y < b.y0 + b.rows; ++y) rowSamples[y] = samples;
+        for (int k = 0; k < 3; ++k) res.counted[k] += counted[k];
+        if (samples == spp) res.stats.rows += b.rows;
+        res.stats.bands++;
+        const double ms = MsSince(t0);
+        res.stats.busyMs += ms;
+        queue.Complete(static_cast<int>(q), b, ms);
+        band.reset();
+      }
+    } catch (...) {
+      res.error = std::current_exception();
+      std::string what = "unknown error";
+      try {
+        throw;
+      } catch (const Error& e) {
+        res.clError = e.ClCode() != 0;
+        what = e.what();
+      } catch (const std::exception& e) {
+        what = e.what();
+      } catch (...) {
+      }
+      res.stats.failed = true;
+      LogWarning("device [{}] {} failed mid-frame ({}); its rows go to the other devices", active[q], d.info.name,
+                 what);
+      queue.Fail(static_cast<int>(q), band);
+    }
+    queue.Leave(static_cast<int>(q));
+  };
+
+  const auto bandStart = Clock::now();
+  std::exception_ptr progressError;
+  {
+    std::vector<std::jthread> threads;
+    try {
+      for (size_t q = 0; q < active.size(); ++q) threads.emplace_back(work, q);
+    } catch (...) {
+      impl.cancel.store(true);  // the threads started so far stop and are joined below
+      queue.Wake();
+      throw;
+    }
+    // Progress is reported here, on the caller's thread, as on one device.
+    const double totalWork = static_cast<double>(pixels) * spp + (wantAov ? static_cast<double>(pixels) : 0.0);
+    uint64_t seen = 0;
+    float reported = -1.0f;
+    for (bool last = false; !last;) {
+      last = queue.AllLeft();
+      if (!last) queue.WaitForChange(seen, 100.0);
+      seen = queue.DoneWork();
+      const float f = static_cast<float>(std::min(1.0, static_cast<double>(seen) / totalWork));
+      if (progress && !progressError && f > reported) {
+        reported = f;
+        try {
+          progress(f);
+        } catch (...) {
+          progressError = std::current_exception();
+          impl.cancel.store(true);
+          queue.Wake();
+        }
+      }
+    }
+  }  // joins
+  if (progressError) std::rethrow_exception(progressError);
+
+  RenderStats& stats = impl.stats;
+  stats.launchMs = MsSince(bandStart);
+  uint64_t counted[3] = {0, 0, 0};
+  size_t failed = 0;
+  std::exception_ptr firstError;
+  std::vector<size_t> lost;  // slots released after an OpenCL failure
+  stats.devices.resize(impl.slots.size());
+  for (size_t i = 0; i < impl.slots.size(); ++i) stats.devices[i].name = impl.slots[i]->info.name;
+  for (size_t q = 0; q < active.size(); ++q) {
+    const SlotResult& res = results[q];
+    stats.devices[active[q]] = res.stats;
+    stats.kernelMs += res.stats.kernelMs;
+    stats.launches += res.launches;
+    stats.uploadMs = std::max(stats.uploadMs, res.stats.uploadMs);
+    stats.readbackMs += res.readbackMs;
+    for (int k = 0; k < 3; ++k) counted[k] += res.counted[k];
+    if (res.error) {
+      ++failed;
+      if (!firstError) firstError = res.error;
+      if (res.clError) lost.push_back(active[q]);
+    }
+  }
+  // Released now, so the next Open() or render starts without them.
+  for (auto it = lost.rbegin(); it != lost.rend(); ++it) {
+    LogWarning("device [{}] {} is released after an OpenCL failure", *it, impl.slots[*it]->info.name);
+    impl.slots.erase(impl.slots.begin() + static_cast<std::ptrdiff_t>(*it));
+  }
+  if (failed == active.size()) std::rethrow_exception(firstError);
+
+  for (uint32_t y = 0; y < h; ++y) stats.primaryRays += static_cast<uint64_t>(rowSamples[y]) * w;
+  if (settings.countRays && counted[RG_COUNT_PRIMARY] != stats.primaryRays)
+    throw Error(fmt::format("ray counters disagree with the launches ({} counted, {} launched)",
+                            counted[RG_COUNT_PRIMARY], stats.primaryRays));
+  stats.shadowRays = counted[RG_COUNT_SHADOW];
+  stats.secondaryRays = counted[RG_COUNT_SECONDARY];
+  const bool cancelled = impl.cancel.load();
+  frame.complete = std::all_of(rowSamples.begin(), rowSamples.end(), [&](uint32_t n) { return n == spp; });
+  stats.totalMs = MsSince(start);
+  if (cancelled) LogInfo("render cancelled after {} of {} samples", stats.primaryRays, pixels * spp);
+  return frame;
+}
+
 std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, bool anyHit) {
   return ReleaseOnDeviceError(*this, [&]() -> std::vector<RgHit> {
-    Impl& d = *m_impl;
-    if (!IsOpen()) throw Error("no OpenCL device is open");
+    DeviceSlot& d = m_impl->First();
     std::vector<RgHit> hits(rays.size());
     if (rays.empty()) return hits;
     d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit));
@@ -538,8 +870,7 @@ std::vector<double> Renderer::TimeTraceOnly(const SceneSnapshot& snapshot, const
   return ReleaseOnDeviceError(*this, [&]() -> std::vector<double> {
     ValidateSettings(settings);
     RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
-    Impl& d = *m_impl;
-    if (!IsOpen()) throw Error("no OpenCL device is open");
+    DeviceSlot& d = m_impl->First();
     const size_t pixels = static_cast<size_t>(settings.width) * settings.height;
     d.UploadScene(snapshot, pixels * sizeof(RgHit), pixels * sizeof(RgHit));
     cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * sizeof(RgHit));
@@ -556,8 +887,7 @@ std::vector<double> Renderer::TimeTraceOnly(const SceneSnapshot& snapshot, const
 }
 
 std::vector<uint32_t> Renderer::ProbeLayout() {
-  Impl& d = *m_impl;
-  if (!IsOpen()) throw Error("no OpenCL device is open");
+  DeviceSlot& d = m_impl->First();
   cl::Memory out = d.CreateBuffer(CL_MEM_WRITE_ONLY, RG_LAYOUT_PROBE_SIZE * sizeof(uint32_t));
   cl_mem m = out.Get();
   d.SetArg(d.probe.Get(), 0, m);
