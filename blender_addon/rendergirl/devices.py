@@ -3,8 +3,9 @@
 button or the first render), never when the add-on loads."""
 from . import native
 
-# EnumProperty item callbacks must keep their strings alive.
-_items = []
+# Blender keeps pointers into the strings an EnumProperty item callback
+# returns, so every list handed out stays alive for the whole session.
+_item_lists = []
 _listed = None
 
 
@@ -21,15 +22,20 @@ def listed():
     return _listed
 
 
+def _make_items(found):
+    items = [("AUTO", "Default (first GPU, else CPU)", "The first GPU, or the first CPU device without one"),
+             ("CPU", "CPU", "The first CPU device (PoCL or a vendor CPU driver)")]
+    for d in found or []:
+        items.append((str(d["index"]), "%d: %s" % (d["index"], d["name"]),
+                      "%s, %s, %d compute units" % (d["platform"], d["type"], d["compute_units"])))
+    return items
+
+
 def enum_items(self, context):
     """Items for the device EnumProperty: the default and any CPU are always offered."""
-    _items.clear()
-    _items.append(("AUTO", "Default (first GPU, else CPU)", "The first GPU, or the first CPU device without one"))
-    _items.append(("CPU", "CPU", "The first CPU device (PoCL or a vendor CPU driver)"))
-    for d in _listed or []:
-        _items.append((str(d["index"]), "%d: %s" % (d["index"], d["name"]),
-                       "%s, %s, %d compute units" % (d["platform"], d["type"], d["compute_units"])))
-    return _items
+    if not _item_lists or _item_lists[-1][0] is not _listed:
+        _item_lists.append((_listed, _make_items(_listed)))
+    return _item_lists[-1][1]
 
 
 def spec(choice):
