@@ -17,14 +17,34 @@ missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-if [ ${#missing[@]} -eq 0 ]; then
-  exit 0
-fi
-
 sudo_cmd=()
 if [ "$(id -u)" -ne 0 ]; then
   sudo_cmd=(sudo)
 fi
 export DEBIAN_FRONTEND=noninteractive
-"${sudo_cmd[@]}" apt-get update -qq
-"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+if [ ${#missing[@]} -gt 0 ]; then
+  "${sudo_cmd[@]}" apt-get update -qq
+  "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# pip: the bpy wheel (Blender 4.5 LTS as a Python 3.11 module) for the Blender
+# tests, in its own virtual environment so its pinned NumPy stays out of every
+# other Python. tests/blender/CMakeLists.txt looks for it at this path.
+bpy_venv="${RG_BPY_VENV:-$HOME/.cache/rendergirl/bpy-venv}"
+if ! compgen -G "$bpy_venv/lib/python3.11/site-packages/bpy-4.5*.dist-info" >/dev/null; then
+  py311=""
+  for candidate in python3.11 /usr/bin/python3.11; do
+    if command -v "$candidate" >/dev/null 2>&1 && "$candidate" -c 'import ensurepip, venv' 2>/dev/null; then
+      py311="$candidate"
+      break
+    fi
+  done
+  if [ -z "$py311" ]; then  # Debian's python3.11 makes virtual environments with python3.11-venv
+    "${sudo_cmd[@]}" apt-get update -qq
+    "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends python3.11-venv
+    py311=/usr/bin/python3.11
+  fi
+  rm -rf "$bpy_venv"
+  "$py311" -m venv "$bpy_venv"
+  "$bpy_venv/bin/python" -m pip install -q --disable-pip-version-check "bpy==4.5.*"
+fi
