@@ -34,6 +34,11 @@ if [ -n "${TINYBVH_GIT:-}" ]; then
   mkdir -p "$out/peer"
   git --git-dir="$TINYBVH_GIT" archive --format=tar HEAD tiny_bvh.h tiny_ocl.h tiny_bvh_speedtest.cpp traverse.cl \
     tools.cl traverse_bvh2.cl traverse_bvh4.cl traverse_cwbvh.cl traverse_tlas.cl | gzip >"$out/peer/tinybvh_src.tar.gz"
+  # Its speed test, built here (the GPU machine may lack a compiler), outside the repository.
+  peer_build="$(mktemp -d)"
+  tar -xzf "$out/peer/tinybvh_src.tar.gz" -C "$peer_build"
+  bash "$root/scripts/peer_tinybvh.sh" --build-only "$peer_build" && cp "$peer_build/speedtest" "$out/peer/"
+  rm -rf "$peer_build"
 fi
 # A/B runs: the kernels of an earlier commit named by RG_AB_REF, timed through
 # RENDERGIRL_KERNEL_DIR beside the embedded ones in the same call.

@@ -6,12 +6,25 @@
 # converted to its raw triangle format scaled by 0.1 (its Sponza is in metres,
 # ours in decimetres), so its own cameras see the same view.
 # Usage (GPU machine): scripts/peer_tinybvh.sh SPONZA.obj OUTDIR
+#        (here, by device_bundle.sh): scripts/peer_tinybvh.sh --build-only SRCDIR
 set -uo pipefail
+configure_and_build() {  # in the unpacked sources: OpenCL kept on Linux, only the GPU kernels timed
+  sed -i '/^#elif defined ENABLE_OPENCL/{N;d}' tiny_bvh_speedtest.cpp
+  sed -i -E 's@^#define (BUILD_(FULLSWEEP|DOUBLE|AVX|NEON|SBVH)|REFIT_|TRAVERSE_)@// &@' tiny_bvh_speedtest.cpp
+  local inc=/usr/include/CL
+  [ -d /usr/local/cuda/include/CL ] && inc=/usr/local/cuda/include/CL
+  g++ -O3 -std=c++20 -I"$inc" tiny_bvh_speedtest.cpp -o speedtest -lOpenCL -lpthread
+}
+if [ "${1:-}" = --build-only ]; then
+  cd "$2" && configure_and_build >build.log 2>&1 || { echo "tinybvh build failed"; tail -20 build.log; exit 1; }
+  exit 0
+fi
 obj="$1"
 out="$2"
+repo="$(pwd)"
 work=/tmp/tinybvh
 rm -rf "$work" && mkdir -p "$work/testdata"
-tar -xzf "$(pwd)/.device/peer/tinybvh_src.tar.gz" -C "$work"
+tar -xzf "$repo/.device/peer/tinybvh_src.tar.gz" -C "$work"
 python3 - "$obj" "$work/testdata/cryteksponza.bin" <<'PY'
 import struct, sys
 verts, tris = [], []
@@ -32,10 +45,9 @@ with open(sys.argv[2], 'wb') as f:
 print(f"converted {len(tris)} triangles")
 PY
 cd "$work"
-# Linux builds drop OpenCL in the test's own source; keep it, and only the
-# reference build plus the GPU kernels (the CPU tests are not compared here).
-sed -i '/^#elif defined ENABLE_OPENCL/{N;d}' tiny_bvh_speedtest.cpp
-sed -i -E 's@^#define (BUILD_(FULLSWEEP|DOUBLE|AVX|NEON|SBVH)|REFIT_|TRAVERSE_)@// &@' tiny_bvh_speedtest.cpp
-g++ -O3 -march=native -std=c++20 -fopenmp -I/usr/local/cuda/include -I/usr/local/cuda/include/CL tiny_bvh_speedtest.cpp -o speedtest \
-  -L/usr/local/cuda/lib64 -lOpenCL -lpthread >"$out/tinybvh_build.log" 2>&1 || { echo "tinybvh build failed"; tail -20 "$out/tinybvh_build.log"; exit 1; }
+if [ -x "$repo/.device/peer/speedtest" ]; then
+  cp "$repo/.device/peer/speedtest" .
+else
+  configure_and_build >"$out/tinybvh_build.log" 2>&1 || { echo "tinybvh build failed"; tail -20 "$out/tinybvh_build.log"; exit 1; }
+fi
 timeout 300 ./speedtest 2>&1 | tee "$out/tinybvh_speedtest.log"
