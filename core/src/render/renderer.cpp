@@ -103,7 +103,13 @@ struct DeviceSlot {
   cl::Context context;
   cl::Queue queue;
   cl::Program program;
-  cl::Kernel render, aov, traceCamera, traceRays, probe;
+  cl::Kernel render, aov, traceCamera, traceRays, probe, resolve;
+  // Page-locked staging for frame read-back (GPUs): the device copies into it
+  // at full bus speed, where a read into ordinary memory goes through the
+  // driver's own bounce buffers. Kept between renders of the same size.
+  cl::Memory pinned;
+  size_t pinnedBytes = 0;
+  bool pinnedReadback = false;
   bool fromCache = false;
   uint64_t memoryLimit = 0;  // SetMemoryLimit; 0 = as reported
 
@@ -291,6 +297,22 @@ struct DeviceSlot {
               "clEnqueueReadBuffer");
   }
 
+  // Reads `bytes` of `m` into `out`, through the pinned staging buffer where enabled.
+  void ReadFrame(cl_mem m, size_t bytes, void* out) {
+    if (!pinnedReadback) return Read(m, bytes, out);
+    if (pinnedBytes != bytes) {
+      pinned = CreateBuffer(CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, bytes);
+      pinnedBytes = bytes;
+    }
+    cl::Check(clEnqueueCopyBuffer(queue.Get(), m, pinned.Get(), 0, 0, bytes, 0, nullptr, nullptr),
+              "clEnqueueCopyBuffer");
+    cl_int err = CL_SUCCESS;
+    void* host = clEnqueueMapBuffer(queue.Get(), pinned.Get(), CL_TRUE, CL_MAP_READ, 0, bytes, 0, nullptr, nullptr, &err);
+    cl::Check(err, "clEnqueueMapBuffer");
+    std::memcpy(out, host, bytes);
+    cl::Check(clEnqueueUnmapMemObject(queue.Get(), pinned.Get(), host, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
+  }
+
   void Fill(cl_mem m, size_t bytes) {
     float zero = 0.0f;
     cl::Check(clEnqueueFillBuffer(queue.Get(), m, &zero, sizeof zero, 0, bytes, 0, nullptr, nullptr),
@@ -320,6 +342,9 @@ struct DeviceSlot {
     traceCamera = MakeKernel("rg_trace_camera");
     traceRays = MakeKernel("rg_trace_rays");
     probe = MakeKernel("rg_probe");
+    resolve = MakeKernel("rg_resolve");
+    pinnedReadback = info.type == "gpu";
+    if (const char* e = std::getenv("RENDERGIRL_PINNED_READBACK"); e && *e) pinnedReadback = std::string(e) != "0";
     LogInfo("device [{}] {} ({}), kernels {} in {:.0f} ms", info.index, info.name, info.platform,
             built.fromCache ? "from cache" : "compiled", built.buildMs);
   }
@@ -578,9 +603,21 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
     stats.secondaryRays = counted[RG_COUNT_SECONDARY];
 
     auto readStart = Clock::now();
+    // Every row has the same samples unless the render was cancelled: the
+    // device divides then, and the host only copies.
+    const bool uniform = rowSamples[0] > 0 && std::all_of(rowSamples.begin(), rowSamples.end(),
+                                                          [&](uint32_t n) { return n == rowSamples[0]; });
+    if (uniform) {
+      const float inv = 1.0f / static_cast<float>(rowSamples[0]);
+      const cl_uint count = static_cast<cl_uint>(pixels);
+      d.SetArg(d.resolve.Get(), 0, accumMem);
+      d.SetArg(d.resolve.Get(), 1, inv);
+      d.SetArg(d.resolve.Get(), 2, count);
+      d.Launch1D(d.resolve.Get(), pixels);
+    }
     frame.rgba.resize(pixels * 4);
-    d.Read(accumMem, pixels * 16, frame.rgba.data());
-    for (uint32_t y = 0; y < h; ++y) {
+    d.ReadFrame(accumMem, pixels * 16, frame.rgba.data());
+    for (uint32_t y = 0; y < h && !uniform; ++y) {
       float inv = rowSamples[y] ? 1.0f / static_cast<float>(rowSamples[y]) : 0.0f;
       float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
       for (size_t i = 0; i < static_cast<size_t>(w) * 4; ++i) row[i] *= inv;
@@ -626,17 +663,23 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
   // A device too small for the work sits this frame out; with none left the
   // first refusal is the error, before anything is allocated.
   std::vector<size_t> active;
-  std::exception_ptr refused;
+  std::vector<std::pair<size_t, std::exception_ptr>> refused;
   for (size_t i = 0; i < impl.slots.size(); ++i) {
     try {
       impl.slots[i]->CheckFits(sceneBytes, frameBytes, largest);
       active.push_back(i);
+    } catch (const Error&) {
+      refused.emplace_back(i, std::current_exception());
+    }
+  }
+  if (active.empty()) std::rethrow_exception(refused.front().second);
+  for (const auto& [i, error] : refused) {
+    try {
+      std::rethrow_exception(error);
     } catch (const Error& e) {
-      if (!refused) refused = std::current_exception();
       LogWarning("device [{}] {} sits this frame out: {}", i, impl.slots[i]->info.name, e.what());
     }
   }
-  if (active.empty()) std::rethrow_exception(refused);
   DeviceSplit split = impl.split;
   if (active.size() != impl.slots.size()) {
     if (!split.bandRows.empty() || !split.rowShares.empty())
