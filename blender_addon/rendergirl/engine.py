@@ -65,6 +65,8 @@ class RenderGirlEngine(bpy.types.RenderEngine):
             raise RuntimeError("the scene has no camera")
         cam_eval = scene.camera.evaluated_get(depsgraph)
         frame = export.CameraFrame(rg, scene, cam_eval, width, height)
+        if scene.render.pixel_aspect_x != scene.render.pixel_aspect_y:
+            self.report({"WARNING"}, "RenderGirl renders square pixels: the pixel aspect ratio is ignored")
 
         session = native.get_session()
         if devices.listed() is None:
