@@ -52,7 +52,9 @@ void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
                   "point:X,Y,Z[:R,G,B[:I]] | sun:DX,DY,DZ[:R,G,B[:I]] | spot:X,Y,Z:TX,TY,TZ[:R,G,B[:I[:CONE]]]; "
                   "repeatable (default: one point light near the camera)");
   cmd->add_option("--world", o.world, "background and ambient colour R,G,B (linear)");
-  cmd->add_option("--device", o.device, "INDEX | NAME substring | gpu | cpu (default: first GPU, else CPU)");
+  cmd->add_option("--device", o.device,
+                  "INDEX | NAME substring | gpu | cpu (default: first GPU, else CPU); several: all, or a comma "
+                  "list (0,2 | gpu,cpu); DEVICE/N splits a CPU device into N sub-devices");
   cmd->add_option("--bvh", o.bvh, "paper | sah | ordered")->capture_default_str();
   cmd->add_option("--max-depth", o.maxDepth, "reflection/refraction depth (0..8)")->capture_default_str();
   cmd->add_flag("-v,--verbose", o.verbose, "log progress details to stderr");
@@ -134,6 +136,15 @@ Renderer& OpenDevice(const std::string& spec) {
   return shared.GetRenderer();
 }
 
+// "NAME" on one device, "N devices (A + B)" on several.
+std::string DeviceLabel(const Renderer& renderer) {
+  const auto devices = renderer.Devices();
+  if (devices.size() == 1) return devices[0].name;
+  std::string names;
+  for (const auto& d : devices) names += (names.empty() ? "" : " + ") + d.name;
+  return fmt::format("{} devices ({})", devices.size(), names);
+}
+
 int RunRender(const RenderOptions& o) {
   std::string ext = o.output.size() >= 4 ? o.output.substr(o.output.size() - 4) : "";
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -149,7 +160,7 @@ int RunRender(const RenderOptions& o) {
   const RenderStats& st = renderer.LastStats();
   double raysPerSecond = st.totalMs > 0 ? st.primaryRays / (st.totalMs * 1e-3) : 0.0;
   fmt::print("{}: {}x{} {} spp on {} | bvh {} built in {:.1f} ms | render {:.1f} ms | {:.2f} M primary rays/s\n",
-             o.output, o.width, o.height, o.spp, renderer.Device().name, o.bvh, p.snapshot.stats.buildMs, st.totalMs,
+             o.output, o.width, o.height, o.spp, DeviceLabel(renderer), o.bvh, p.snapshot.stats.buildMs, st.totalMs,
              raysPerSecond * 1e-6);
   return 0;
 }
@@ -206,6 +217,10 @@ int RunBench(const RenderOptions& o) {
   Prepared p = Prepare(o);
   Renderer& renderer = OpenDevice(o.device);
   std::vector<double> kernelMs, totalMs, uploadMs, launchMs, readbackMs;
+  // Per device over the timed renders: rows, samples, busy and kernel milliseconds.
+  const size_t deviceCount = renderer.Devices().size();
+  std::vector<std::vector<double>> devRows(deviceCount), devSamples(deviceCount), devBusy(deviceCount),
+      devKernel(deviceCount), devBands(deviceCount);
   uint64_t primary = static_cast<uint64_t>(o.width) * o.height, shadow = 0, secondary = 0;
   if (o.traceOnly) {
     kernelMs = renderer.TimeTraceOnly(p.snapshot, p.camera, p.settings, o.repeat);
@@ -226,6 +241,14 @@ int RunBench(const RenderOptions& o) {
       uploadMs.push_back(renderer.LastStats().uploadMs);
       launchMs.push_back(renderer.LastStats().launchMs);
       readbackMs.push_back(renderer.LastStats().readbackMs);
+      const auto& per = renderer.LastStats().devices;
+      for (size_t d = 0; d < std::min(per.size(), deviceCount); ++d) {
+        devRows[d].push_back(per[d].rows);
+        devSamples[d].push_back(static_cast<double>(per[d].samples));
+        devBusy[d].push_back(per[d].busyMs);
+        devKernel[d].push_back(per[d].kernelMs);
+        devBands[d].push_back(per[d].bands);
+      }
     }
   }
   const double kMed = Median(kernelMs), tMed = Median(totalMs);
@@ -253,6 +276,27 @@ int RunBench(const RenderOptions& o) {
                   : fmt::format(", \"upload_ms_median\": {:.3f}, \"launch_ms_median\": {:.3f}, "
                                 "\"readback_ms_median\": {:.3f}",
                                 Median(uploadMs), Median(launchMs), Median(readbackMs)));
+  if (!o.traceOnly && deviceCount > 1) {
+    // How the frame was shared: per device medians; balance is the least busy
+    // device's time over the busiest's (1: every device worked to the end).
+    std::string list;
+    double minBusy = 0.0, maxBusy = 0.0, samplesAll = 0.0;
+    for (size_t d = 0; d < deviceCount; ++d) samplesAll += Median(devSamples[d]);
+    const auto devices = renderer.Devices();
+    for (size_t d = 0; d < deviceCount; ++d) {
+      const double busy = Median(devBusy[d]);
+      minBusy = d == 0 ? busy : std::min(minBusy, busy);
+      maxBusy = std::max(maxBusy, busy);
+      list += fmt::format(
+          "{}{{\"name\": \"{}\", \"type\": \"{}\", \"rows_median\": {:.1f}, \"bands_median\": {:.1f}, "
+          "\"sample_share\": {:.4f}, \"busy_ms_median\": {:.3f}, \"kernel_ms_median\": {:.3f}}}",
+          d ? ", " : "", devices[d].name, devices[d].type, Median(devRows[d]), Median(devBands[d]),
+          samplesAll > 0 ? Median(devSamples[d]) / samplesAll : 0.0, busy, Median(devKernel[d]));
+    }
+    json.pop_back();
+    json += fmt::format(", \"device_spec\": \"{}\", \"device_count\": {}, \"balance\": {:.4f}, \"devices\": [{}]}}",
+                        o.device, deviceCount, maxBusy > 0 ? minBusy / maxBusy : 0.0, list);
+  }
   fmt::print("{}\n", json);
   if (!o.json.empty()) {
     std::ofstream out(o.json);
