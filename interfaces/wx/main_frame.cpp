@@ -249,6 +249,9 @@ void MainFrame::BuildControls() {
     m_device->Append(FromUtf8(fmt::format("{}: {} ({})", d.index, d.name, d.type)));
     m_deviceSpecs.push_back(std::to_string(d.index));
   }
+  // One frame split over every device (the core balances the rows among them).
+  m_device->Append("All devices");
+  m_deviceSpecs.push_back("all");
   m_device->SetSelection(0);
   Row(grid, p, "Width", m_width);
   Row(grid, p, "Height", m_height);
@@ -686,6 +689,10 @@ void MainFrame::SelectDevice(const std::string& spec) {
     m_device->SetSelection(0);
     return;
   }
+  if (lower == "all") {
+    m_device->SetSelection(static_cast<int>(m_devices.size() + 1));
+    return;
+  }
   for (size_t i = 0; i < m_devices.size(); ++i) {
     const DeviceInfo& d = m_devices[i];
     std::string name = d.name + " " + d.platform;
@@ -696,7 +703,8 @@ void MainFrame::SelectDevice(const std::string& spec) {
     }
   }
   // Unknown here: kept as typed, so the core's message (which lists the devices) explains it.
-  m_device->Append(FromUtf8(spec + " (not found)"));
+  // A device list ("0,1", "cpu/2") is passed on as typed too.
+  m_device->Append(FromUtf8(spec + (IsMultiDeviceSpec(spec) ? " (device list)" : " (not found)")));
   m_deviceSpecs.push_back(spec);
   m_device->SetSelection(static_cast<int>(m_deviceSpecs.size() - 1));
 }
@@ -715,6 +723,7 @@ void MainFrame::LoadSettings() {
   m_device->SetSelection(0);
   for (size_t i = 0; i < m_devices.size(); ++i)
     if (m_devices[i].name == device) m_device->SetSelection(static_cast<int>(i + 1));
+  if (device == "all") m_device->SetSelection(static_cast<int>(m_devices.size() + 1));
   try {
     m_lightColourLinear = ParseVec3("light colour", ToUtf8(c.Read("/Light/Colour", "1, 1, 1")));
     m_worldLinear = ParseVec3("world colour", ToUtf8(c.Read("/World/Colour", FromUtf8(FormatVec3(m_worldLinear)))));
@@ -742,6 +751,7 @@ void MainFrame::SaveSettings() {
   const int device = m_device->GetSelection();
   c.Write("/Render/Device",
           device >= 1 && static_cast<size_t>(device) <= m_devices.size() ? FromUtf8(m_devices[device - 1].name)
+          : static_cast<size_t>(device) == m_devices.size() + 1           ? wxString("all")
                                                                           : wxString());
   c.Write("/Light/Colour", FromUtf8(FormatVec3(m_lightColourLinear)));
   c.Write("/Light/AutoIntensity", m_autoIntensity->GetValue());

@@ -144,7 +144,8 @@ RenderResult RenderWorker::DoRender(const RenderRequest& request) {
     scene.SetWorldColor(request.world);
     RenderGirlShared& shared = RenderGirlShared::Get();
     shared.Initialize(request.device);
-    r.deviceName = shared.GetRenderer().Device().name;
+    for (const DeviceInfo& d : shared.GetRenderer().Devices())
+      r.deviceName += (r.deviceName.empty() ? "" : " + ") + d.name;
     if (m_cancel.load()) {
       r.cancelled = true;
     } else {
