@@ -101,6 +101,14 @@ __kernel void rg_trace_rays(RgRenderParams p, RG_SCENE_ARGS, __global const RgRa
   hits[i] = rg_trace(&scene, (float3)(r.ox, r.oy, r.oz), (float3)(r.dx, r.dy, r.dz), r.tmin, r.tmax, (int)any_hit);
 }
 
+/* Divides the accumulated samples by their count in place (inv = 1 / count,
+ * computed on the host): the same multiply the host would do, so the frame is
+ * the same bits, and the host reads back a finished image. */
+__kernel void rg_resolve(__global float4 *accum, float inv, uint count) {
+  uint i = get_global_id(0);
+  if (i < count) accum[i] *= inv;
+}
+
 /* Sizes and offsets of the shared structs as this device lays them out. */
 __kernel void rg_probe(__global uint *out) {
   if (get_global_id(0) == 0) rg_layout_probe(out);

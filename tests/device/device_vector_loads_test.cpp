@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
-// GPUs build the kernels with RG_VECTOR_LOADS (nodes and triangles read in
-// 16-byte loads); CPU devices read field by field. Both must trace the same
-// bits, so the GPU path is also run here, on whatever device this host has.
+// Paths GPUs take by default and CPU devices do not: kernels built with
+// RG_VECTOR_LOADS (nodes and triangles read in 16-byte loads), and frames read
+// back through pinned staging. Each must give the same bits as the other path,
+// so both are also run here, on whatever device this host has.
+#include <rendergirl/defaults.h>
 #include <rendergirl/obj_loader.h>
 #include <rendergirl/renderer.h>
 #include <rendergirl/snapshot.h>
@@ -23,6 +25,23 @@ bool SameHit(const RgHit& a, const RgHit& b) {
          std::memcmp(&a.t, &b.t, sizeof a.t) == 0 && std::memcmp(&a.u, &b.u, sizeof a.u) == 0 &&
          std::memcmp(&a.v, &b.v, sizeof a.v) == 0;
 }
+
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : m_name(name) {
+    if (const char* old = std::getenv(m_name)) m_old = old, m_had = true;
+    setenv(m_name, value, 1);
+  }
+  ~ScopedEnv() {
+    if (m_had) setenv(m_name, m_old.c_str(), 1);
+    else unsetenv(m_name);
+  }
+
+ private:
+  const char* m_name;
+  std::string m_old;
+  bool m_had = false;
+};
 
 class VectorLoadsEnv {
  public:
@@ -70,6 +89,36 @@ TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
     EXPECT_GT(hit, rays[m].size() / 8) << "the camera must see the bunny";
     EXPECT_EQ(differ, 0u) << "16-byte loads and field reads traced different hits";
   }
+}
+
+TEST(DevicePinnedReadback, SameFrameAsAPlainRead) {
+  RG_REQUIRE_RENDERER(shared);
+  Scene scene;
+  LoadObj(test::BundledScene("teapot/teapot.obj"), scene);
+  const Camera camera = FrameBounds(scene.WorldBounds(), 40.0f, 1.0f);
+  scene.AddLight(DefaultLight(camera, scene.WorldBounds()));
+  SnapshotBuilder builder;
+  const SceneSnapshot snap = builder.Build(scene, BvhMode::Sah);
+  RenderSettings s;
+  s.width = 40;
+  s.height = 30;
+  s.spp = 3;  // 1/3 is inexact: the division must be the host's to the bit
+  Frame frames[2];
+  for (int pinned = 0; pinned < 2; ++pinned) {
+    ScopedEnv env("RENDERGIRL_PINNED_READBACK", pinned ? "1" : "0");
+    Renderer r;
+    r.Open(shared->Device().name);
+    frames[pinned] = r.Render(snap, camera, s);
+    Frame again = r.Render(snap, camera, s);  // the staging buffer is reused
+    EXPECT_EQ(0, std::memcmp(again.rgba.data(), frames[pinned].rgba.data(), again.rgba.size() * sizeof(float)));
+    r.Shutdown();
+  }
+  ASSERT_EQ(frames[0].rgba.size(), frames[1].rgba.size());
+  EXPECT_TRUE(frames[0].complete && frames[1].complete);
+  EXPECT_EQ(0, std::memcmp(frames[0].rgba.data(), frames[1].rgba.data(), frames[0].rgba.size() * sizeof(float)));
+  double sum = 0.0;
+  for (float v : frames[0].rgba) sum += v;
+  EXPECT_GT(sum, 0.0) << "the frame must not be black";
 }
 
 }  // namespace
