@@ -24,7 +24,12 @@ def load():
             error = ("The native module _rendergirl is missing from %s (build it with "
                      "scripts/build_addon.sh, which copies it into the add-on). Blender runs %s." % (here, want))
         else:
-            error = "The native module %s could not be loaded into %s: %s" % (", ".join(found), want, e)
+            tag = "cpython-%d%d" % sys.version_info[:2]
+            if not any(tag in f for f in found):
+                error = ("The native module %s was built for another Python; Blender runs %s "
+                         "(rebuild it for that version)." % (", ".join(found), want))
+            else:
+                error = "The native module %s could not be loaded into %s: %s" % (", ".join(found), want, e)
         return None
     module = m
     return module

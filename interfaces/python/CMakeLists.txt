@@ -14,7 +14,12 @@ target_link_options(_rendergirl PRIVATE -Wl,--exclude-libs,ALL -static-libstdc++
 
 set(RG_ADDON_DIR ${PROJECT_SOURCE_DIR}/blender_addon/rendergirl CACHE PATH
     "Add-on package the module is copied into after each build")
+# libstdc++ is linked in; fmt is a shared library on Debian, so it travels
+# beside the module, which finds it through $ORIGIN. OpenCL's ICD loader is
+# the one library the user's system must provide.
+set_target_properties(_rendergirl PROPERTIES BUILD_RPATH "$ORIGIN" INSTALL_RPATH "$ORIGIN")
 add_custom_command(TARGET _rendergirl POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:_rendergirl> ${RG_ADDON_DIR}/$<TARGET_FILE_NAME:_rendergirl>
-  COMMENT "Copying the module into the add-on package")
+  COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_SONAME_FILE:fmt::fmt> ${RG_ADDON_DIR}/$<TARGET_SONAME_FILE_NAME:fmt::fmt>
+  COMMENT "Copying the module and libfmt into the add-on package")
 target_compile_definitions(_rendergirl PRIVATE RG_PY_VERSION="${PROJECT_VERSION}")

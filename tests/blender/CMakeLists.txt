@@ -25,7 +25,10 @@ set_tests_properties(blender.addon_zip PROPERTIES LABELS blender FIXTURES_SETUP 
 function(rg_blender_cases flavour)
   foreach(c ${cases})
     set(work ${CMAKE_CURRENT_BINARY_DIR}/${flavour}/${c})
-    set(args -- ${c} --work ${work} --console $<TARGET_FILE:rendergirl> --zip ${zip})
+    set(args -- ${c} --work ${work} --zip ${zip})
+    if(TARGET rendergirl)  # the console renders the OBJ exports the framing cases compare with
+      list(APPEND args --console $<TARGET_FILE:rendergirl>)
+    endif()
     add_test(NAME blender.${flavour}.${c} COMMAND ${ARGN} ${run} ${args})
     set_tests_properties(blender.${flavour}.${c} PROPERTIES LABELS blender TIMEOUT 180
       PASS_REGULAR_EXPRESSION "PASS ${c}" FAIL_REGULAR_EXPRESSION "Traceback|CaseFailure")
@@ -36,6 +39,18 @@ function(rg_blender_cases flavour)
     endif()
   endforeach()
 endfunction()
+
+# The module alone, in the Python 3.11 of each Blender: Debian's for 3.4, the venv's for the wheel.
+find_program(RG_DEBIAN_PYTHON311 python3.11 PATHS /usr/bin NO_DEFAULT_PATH)
+set(addon_pkg ${PROJECT_SOURCE_DIR}/blender_addon/rendergirl)
+if(RG_DEBIAN_PYTHON311)
+  add_test(NAME blender.module.python311 COMMAND ${RG_DEBIAN_PYTHON311} ${CMAKE_CURRENT_SOURCE_DIR}/module_test.py ${addon_pkg})
+  set_tests_properties(blender.module.python311 PROPERTIES LABELS blender TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS module")
+endif()
+if(EXISTS ${RG_BPY_PYTHON})
+  add_test(NAME blender.module.bpy_venv COMMAND ${RG_BPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/module_test.py ${addon_pkg})
+  set_tests_properties(blender.module.bpy_venv PROPERTIES LABELS blender TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS module")
+endif()
 
 if(RG_BLENDER)
   rg_blender_cases(blender34 ${RG_BLENDER} -b --factory-startup -noaudio --python-exit-code 1 --python)

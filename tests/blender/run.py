@@ -335,7 +335,7 @@ def error_path(args):
     register and say why; the engine does not."""
     src = os.path.join(h.ADDON_PARENT, "rendergirl")
     results = {}
-    for variant in ("missing", "broken"):
+    for variant in ("missing", "broken", "other_python"):
         root = os.path.join(args.work, "addon_" + variant)
         shutil.rmtree(root, ignore_errors=True)
         pkg = os.path.join(root, "rendergirl_" + variant)
@@ -343,6 +343,9 @@ def error_path(args):
         if variant == "broken":
             with open(os.path.join(pkg, "_rendergirl.cpython-311-x86_64-linux-gnu.so"), "wb") as f:
                 f.write(b"not an ELF file")
+        elif variant == "other_python":
+            so = [f for f in os.listdir(src) if f.startswith("_rendergirl")][0]
+            shutil.copy(os.path.join(src, so), os.path.join(pkg, so.replace("cpython-311", "cpython-310")))
         sys.path.insert(0, root)
         mod = __import__("rendergirl_" + variant)
         mod.register()
@@ -356,8 +359,10 @@ def error_path(args):
         check(not prefs.is_registered, "%s module: unregister removes the preferences" % variant)
     check("missing" in results["missing"] and "Python 3.11" in results["missing"],
           "a missing module is reported as missing, with Blender's Python version")
-    check("could not be loaded" in results["broken"] and "_rendergirl" in results["broken"],
+    check("could not be loaded" in results["broken"] and "file too short" in results["broken"],
           "a broken module is reported with the loader's reason")
+    check("built for another Python" in results["other_python"] and "cpython-310" in results["other_python"],
+          "a module for another Python is reported as such")
 
 
 @case
