@@ -41,7 +41,10 @@ def framing_case(args, name, build, console=True):
 
 @case
 def default_cube(args):
+    from rendergirl import devices
+    check(devices.listed() is None, "registering the add-on enumerated no devices")
     sc, ours = framing_case(args, "default_cube", lambda sc: None)
+    check(devices.listed() is not None, "the first render listed the devices")
     cube = ours["depth"] < h.BACKGROUND
     rgb = ours["rgba"][..., :3]
     world = np.array(bpy.context.scene.world.node_tree.nodes["Background"].inputs["Color"].default_value[:3])
@@ -204,6 +207,72 @@ def light_area(args):
     # (docs/BLENDER.md): within 11 % of Cycles 4.5; Cycles 3.4 renders the
     # same area light about 30 % darker, hence its wider band.
     light_case(args, "AREA", 0.15 if bpy.app.version >= (4, 0, 0) else 0.45)
+
+
+def _principled(name, **inputs):
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    p = mat.node_tree.nodes["Principled BSDF"]
+    for key, value in inputs.items():
+        socket = next(p.inputs[n] for n in key.split("|") if n in p.inputs)
+        socket.default_value = value
+    return mat
+
+
+@case
+def materials(args):
+    from rendergirl import export, native
+    rg = native.load()
+    glass = export.convert_material(rg, _principled("Glass", **{"Transmission Weight|Transmission": 1.0,
+                                                                "IOR": 1.33, "Roughness": 0.0}))
+    check(glass.illum == 7 and glass.d == 0.0 and abs(glass.ni - 1.33) < 1e-6 and max(glass.kd) == 0.0,
+          "transmission 1 and IOR 1.33 become Fresnel glass (illum 7, d 0, Ni 1.33, no diffuse)")
+    gold = (1.0, 0.77, 0.34, 1.0)
+    metal = export.convert_material(rg, _principled("Gold", **{"Base Color": gold, "Metallic": 1.0, "Roughness": 0.1}))
+    check(metal.illum == 3 and np.allclose(metal.ks, gold[:3]) and max(metal.kd) == 0.0,
+          "a smooth metal mirrors in its base colour (illum 3, Ks = base, no diffuse)")
+    rough = export.convert_material(rg, _principled("Rough", **{"Base Color": (0.5, 0.5, 0.5, 1), "Roughness": 0.5}))
+    check(rough.illum == 2 and abs(rough.ns - 30.0) < 1e-3 and np.allclose(rough.ks, 0.04),
+          "roughness 0.5 gives Blinn-Phong Ns 30 with a 4 % highlight and no mirror")
+
+    # Rendered: an emissive plane and a node-less material (diffuse_color) side by side, against Cycles.
+    sc = h.reset_scene()
+    for name in ("Cube", "Light"):
+        bpy.data.objects.remove(bpy.data.objects[name])
+    sc.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0, 0, 0, 1)
+    emit = (1.0, 0.5, 0.25, 1.0)
+    lamp = _principled("Lamp", **{"Base Color": (0, 0, 0, 1), "Emission Color|Emission": emit,
+                                  "Emission Strength": 2.0, "Roughness": 1.0})
+    plain = bpy.data.materials.new("Plain")
+    plain.use_nodes = False
+    plain.diffuse_color = (0.2, 0.6, 0.3, 1.0)
+    for x, mat in ((-1.2, lamp), (1.2, plain)):
+        bpy.ops.mesh.primitive_plane_add(size=2, location=(x, 0, 0))
+        bpy.context.object.data.materials.append(mat)
+    cam = sc.camera
+    cam.location, cam.rotation_euler = (0, 0, 6), (0, 0, 0)
+    # No light: the emissive plane shows its emission alone.
+    ours = h.render_rendergirl(sc, args.work, "materials_emission")["rgba"]
+    print("  emissive plane %s" % ours[60, 40, :3])
+    check(np.allclose(ours[60, 40, :3], [2.0, 1.0, 0.5], rtol=1e-4),
+          "Principled emission colour x strength is the radiance")
+    check(np.allclose(ours[60, 120, :3], 0.0), "an unlit diffuse plane under a black world is black")
+    cyc = h.render_cycles(sc, args.work, "materials_emission", samples=4)["rgba"]
+    print("  Cycles: emissive plane %s" % cyc[60, 40, :3])
+    check(np.allclose(cyc[60, 40, :3], ours[60, 40, :3], rtol=0.01), "the emissive plane matches Cycles within 1 %")
+    # A sun 60 degrees from the normal: the white highlight adds the same to every
+    # channel, so channel differences are (diffuse_color difference) x E cos / pi.
+    sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
+    sc.collection.objects.link(sun)
+    sun.data.energy = 3.0
+    sun.rotation_euler = (math.radians(60), 0, 0)
+    ours = h.render_rendergirl(sc, args.work, "materials_sun")["rgba"]
+    px = ours[60, 120, :3]
+    scale = 3.0 * 0.5 / math.pi
+    print("  diffuse_color plane %s: G-R %.5f (expect %.5f), B-R %.5f (expect %.5f)"
+          % (px, px[1] - px[0], 0.4 * scale, px[2] - px[0], 0.1 * scale))
+    check(abs((px[1] - px[0]) - 0.4 * scale) < 1e-3 and abs((px[2] - px[0]) - 0.1 * scale) < 1e-3,
+          "a material without nodes is shaded with its diffuse_color")
 
 
 @case
