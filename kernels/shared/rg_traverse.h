@@ -10,6 +10,15 @@
 
 #include "rg_intersect.h"
 
+/* Built with RG_COUNT_STEPS (RENDERGIRL_KERNEL_DEFINES=-DRG_COUNT_STEPS, for
+ * benchmarks), a hit's pad0 counts the nodes fetched and pad1 the triangles
+ * tested for its ray; otherwise they stay 0 and cost nothing. */
+#ifdef RG_COUNT_STEPS
+#define RG_STEP(counter) ((counter)++)
+#else
+#define RG_STEP(counter) ((void)0)
+#endif
+
 typedef struct RgSceneView {
   RG_GLOBAL const RgBvhNode* top; /* paper, sah */
   RG_GLOBAL const RgBvhNode* bottom;
@@ -151,6 +160,7 @@ RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint
                                 rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint i = first; i < first + count; ++i) {
     RgTriView tri = rg_load_triangle(s->tris + i);
+    RG_STEP(hit->pad1);
     rg_uint instance = merged ? tri.instance : group_instance;
     float t, u, v;
     /* Once a hit exists, accept t equal to it, so ties can be ordered below. */
@@ -214,6 +224,7 @@ RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, R
   int cur = 0;
   for (;;) {
     RgPairView n = rg_load_pair(nodes + cur);
+    RG_STEP(hit->pad0);
     float tl, tr;
     int hl = rg_intersect_box_enter(r, n.l_lo, n.l_hi, tmin, hit->t, &tl);
     int hr = rg_intersect_box_enter(r, n.r_lo, n.r_hi, tmin, hit->t, &tr);
@@ -262,6 +273,7 @@ RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 
   int cur = 0;
   for (;;) {
     RgPairView n = rg_load_pair(s->top2 + cur);
+    RG_STEP(hit.pad0);
     float tl, tr;
     int hl = rg_intersect_box_enter(&world, n.l_lo, n.l_hi, tmin, hit.t, &tl);
     int hr = rg_intersect_box_enter(&world, n.r_lo, n.r_hi, tmin, hit.t, &tr);
@@ -289,6 +301,7 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
   rg_uint i = 0u;
   while (i < s->top_count) {
     RgNodeView node = rg_load_node(s->top + i);
+    RG_STEP(hit.pad0);
     if (!rg_intersect_box(&world, node.lo, node.hi, tmin, hit.t)) {
       i = (rg_uint)node.escape;
       continue;
@@ -310,6 +323,7 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
       rg_uint j = 0u;
       while (j < mesh.node_count) {
         RgNodeView bn = rg_load_node(s->bottom + mesh.node_offset + j);
+        RG_STEP(hit.pad0);
         if (!rg_intersect_box(&object_ray, bn.lo, bn.hi, tmin, hit.t)) {
           j = (rg_uint)bn.escape;
           continue;

@@ -334,6 +334,8 @@ struct DeviceSlot {
     bool vectorLoads = info.type == "gpu";
     if (const char* e = std::getenv("RENDERGIRL_VECTOR_LOADS"); e && *e) vectorLoads = std::string(e) != "0";
     if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
+    // Development and benchmark switches of the kernels (e.g. -DRG_COUNT_STEPS).
+    if (const char* e = std::getenv("RENDERGIRL_KERNEL_DEFINES"); e && *e) options += std::string(" ") + e;
     auto built = cl::BuildProgram(context.Get(), ref.device, ref.platform, source, options);
     program = std::move(built.program);
     fromCache = built.fromCache;
