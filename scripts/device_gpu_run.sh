@@ -118,8 +118,58 @@ for l in open('$out/shaded.jsonl'):
 "
 fi
 
+if [[ "$what" == *readback* ]]; then
+  # Shaded Sponza, frames read back through pinned staging (the GPU default) or straight into the frame.
+  sponza="$shared/crytek_sponza/sponza.obj"
+  cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
+  rb="$out/readback.jsonl"; : >"$rb"
+  for round in 1 2 3; do
+    for pinned in 1 0; do
+      for size in "1920 1080" "3840 2160"; do
+        set -- $size
+        RENDERGIRL_PINNED_READBACK=$pinned "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh ordered --device gpu \
+          --repeat 5 --light sun:-0.3,-1,-0.2 2>>"$out/readback.err" |
+          python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['pinned_readback']=$pinned; print(json.dumps(r))" >>"$rb"
+      done
+    done
+  done
+  python3 - "$rb" <<'PY'
+import json, sys, statistics
+rows = [json.loads(l) for l in open(sys.argv[1])]
+for (w, h) in sorted({(r['width'], r['height']) for r in rows}):
+    for p in (1, 0):
+        sel = [r for r in rows if (r['width'], r['height'], r['pinned_readback']) == (w, h, p)]
+        m = lambda k: statistics.median(r[k] for r in sel)
+        print(f"shaded {w}x{h} pinned={p}: total {m('total_ms_median'):.2f} ms, kernels {m('kernel_ms_median'):.2f}, "
+              f"launches {m('launch_ms_median'):.2f}, read-back {m('readback_ms_median'):.2f}, "
+              f"{m('rays_per_s')/1e9:.3f} G rays/s all kinds, {m('primary_rays_per_s')/1e9:.3f} G primary/s")
+PY
+fi
+
+if [[ "$what" == *steps* ]]; then
+  # Traversal work per ray on this device (kernels built with RG_COUNT_STEPS): must equal PoCL's counts.
+  RENDERGIRL_KERNEL_DEFINES=-DRG_COUNT_STEPS "$d/bin/rg_bench" accuracy "$shared/crytek_sponza/sponza.obj" \
+    --camera-pos -120,20,0 --camera-target 100,30,0 --fov 60 --width 480 --height 270 --bvh ordered --device gpu \
+    >"$out/steps.jsonl" 2>"$out/steps.err"
+  python3 -c "
+import json
+for l in open('$out/steps.jsonl'):
+    r = json.loads(l); print('steps', {k: v for k, v in r.items() if k.endswith('_per_primary_ray') or k.endswith('_per_shadow_ray') or k == 'false_misses'})
+"
+fi
+
+if [[ "$what" == *ptx* ]]; then
+  # The compiled programs (PTX on NVIDIA's OpenCL) for ptxas -v: registers, spills, stack.
+  tar -czf "$out/program_cache.tgz" -C "$root/.rgcache" . && echo "program cache: $(ls "$root/.rgcache" | wc -l) files"
+fi
+
 if [ "$what" = peer ] || [[ "$what" == *peer* ]] || [ "$what" = all ] || [ "$what" = peer+tests ]; then
   bash "$root/scripts/peer_tinybvh.sh" "$root/../shared/scenes/crytek_sponza/sponza.obj" "$out" 2>&1 | grep -E "MRays|BVH_GPU|CWBVH|gpu4|Loading|converted|failed|Validation" | head -20
+  tcam="--camera-pos -152.4,215,25.4 --camera-target -69.8,171.2,-10.2 --fov 43.6"
+  for bvh in ordered sah; do  # ours on the same card, same view, same ray count (2.05M primary rays)
+    "$rg" bench "$root/../shared/scenes/crytek_sponza/sponza.obj" $tcam --width 1600 --height 1280 --bvh $bvh --device gpu \
+      --repeat 9 --trace-only 2>/dev/null | tee -a "$out/peer_ours.jsonl" | python3 -c "import json,sys; r=json.loads(sys.stdin.read()); print('ours', r['bvh'], r['width'], r['height'], round(r['primary_rays_per_s']/1e6, 1), 'MRays/s')"
+  done
 fi
 
 if [ "$what" = paper ] || [ "$what" = all ]; then
@@ -143,7 +193,7 @@ if [[ "$what" == *profile* ]] || [ "$what" = all ]; then
   done
 fi
 
-if [ "$what" = multi ]; then
+if [[ "$what" == *multi* ]]; then
   # Device indices by type from `rendergirl devices` ("I: platform | name | type | ...").
   gpus=$("$rg" devices 2>/dev/null | awk -F' [|] ' '$3 == "gpu" {split($1, a, ":"); print a[1]}')
   cpus=$("$rg" devices 2>/dev/null | awk -F' [|] ' '$3 == "cpu" {split($1, a, ":"); print a[1]}')
