@@ -47,10 +47,11 @@ class RenderGirlEngine(bpy.types.RenderEngine):
     def render(self, depsgraph):
         try:
             self._render(depsgraph)
-        except Exception as e:  # Blender swallows exceptions from render(): say what happened
+        except Exception as e:
+            # An exception leaving render() only reaches the console; a report
+            # reaches the user (and makes bpy.ops.render.render raise in scripts).
             self.report({"ERROR"}, "RenderGirl: %s" % e)
             print("RenderGirl: render failed: %s" % e)
-            raise
 
     def _render(self, depsgraph):
         rg = native.load()

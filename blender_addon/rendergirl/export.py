@@ -171,7 +171,7 @@ class CameraFrame:
     def __init__(self, rg, scene, cam_ob, width, height):
         cam = cam_ob.data
         if cam.type != "PERSP":
-            raise ValueError("RenderGirl renders perspective cameras only (camera '%s' is %s)"
+            raise ValueError("only perspective cameras can be rendered (camera '%s' is %s)"
                              % (cam_ob.name, cam.type.lower()))
         r = scene.render
         aspx, aspy = float(r.pixel_aspect_x), float(r.pixel_aspect_y)

@@ -366,6 +366,26 @@ def cancel(args):
           % ((state["returned"] - state["break_at"]) * 1000.0))
 
 
+@case
+def engine_errors(args):
+    """A render the engine cannot do fails with its reason in Blender's report, not silently."""
+    sc = h.reset_scene()
+    sc.render.engine = "RENDERGIRL"
+    sc.rendergirl.device = "CPU"
+    sc.camera.data.type = "ORTHO"
+    try:
+        bpy.ops.render.render(write_still=False)
+        message = ""
+    except RuntimeError as e:
+        message = str(e)
+    print("  reported: %s" % message.strip())
+    check("only perspective cameras" in message and "'Camera' is ortho" in message,
+          "an orthographic camera is reported by name as unsupported")
+    sc.camera.data.type = "PERSP"
+    ours = h.render_rendergirl(sc, args.work, "after_error")
+    check((ours["depth"] < h.BACKGROUND).any(), "the next render works")
+
+
 def rss_mib():
     with open("/proc/self/status") as f:
         for line in f:
