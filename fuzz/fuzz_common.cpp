@@ -62,8 +62,10 @@ std::vector<RgRay> AimedRays(const Scene& scene) {
 }
 
 // Beyond this magnitude (world space, after instance transforms) products in
-// the slab and triangle tests overflow float, and the modes are known to part
-// (fuzz/known_failures/, docs/RELIABILITY.md); hits are still checked for
+// the slab and triangle tests come close to overflowing float. The builders
+// leave out triangles beyond bvh::kMaxCoordinate in object space (the 1e32 case
+// in fuzz/regressions/scene/ found that), but a huge or tiny instance scale can
+// still push a ray's object-space origin that far; hits are still checked for
 // well-formedness there, not for agreement.
 constexpr float kAgreementRange = 1e15f;
 

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 #include "support/embree_scene.h"
 
+#include "bvh/bvh_builder.h"
+
 #include <embree3/rtcore.h>
 #include <fmt/format.h>
 #include <rendergirl/error.h>
@@ -104,7 +106,9 @@ EmbreeScene::EmbreeScene(const Scene& scene, const EmbreeOptions& options) : m_i
       bool finite = true;
       for (int c = 0; c < 3; ++c) {
         p[c] = identity ? vertices[tri.v[c]] : inst.transform.TransformPoint(vertices[tri.v[c]]);
-        finite = finite && IsFinite(vertices[tri.v[c]]) && IsFinite(p[c]);
+        const Vec3& v = vertices[tri.v[c]];
+        finite = finite && IsFinite(v) && IsFinite(p[c]) && std::fabs(v.x) <= bvh::kMaxCoordinate &&
+                 std::fabs(v.y) <= bvh::kMaxCoordinate && std::fabs(v.z) <= bvh::kMaxCoordinate;
       }
       if (!finite) continue;
       world.insert(world.end(), {p[0], p[1], p[2]});

@@ -333,6 +333,27 @@ TEST(BvhBuilder, SahCostBelowMedianOnTheBunny) {
   std::printf("[ info ] bunny: SAH cost %.2f, median %.2f\n", sah.sahCost, median.sahCost);
 }
 
+TEST(BvhBuilder, SkipsTrianglesBeyondTheCoordinateRangeInEveryMode) {
+  // Past about 1e19 the triangle test's products overflow float and its answer
+  // is undefined (a fuzzed triangle at z = 1.3e32 was hit in paper mode and
+  // missed in sah): every mode leaves such triangles out, counted.
+  MeshData mesh;
+  mesh.Add({0, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  mesh.Add({0, 0, 1.3e32f}, {1, 0, 0}, {0, 1, 0});
+  mesh.Add({-2e18f, 0, 0}, {1, 0, 0}, {0, 1, 0});
+  mesh.Add({kMaxCoordinate, 0, 0}, {1, 0, 0}, {0, 1, 0});  // at the limit: kept
+  for (BlasSplit split : {BlasSplit::Sah, BlasSplit::Median}) {
+    const BottomLevel level = BuildBottomLevel(mesh.vertices, mesh.triangles, 0, split);
+    EXPECT_EQ(level.skippedOutOfRange, 2u);
+    EXPECT_EQ(level.skippedNonFinite, 0u);
+    EXPECT_EQ(level.triangles.size(), 2u);
+    EXPECT_EQ(level.bounds.hi.x, kMaxCoordinate);
+  }
+  const BottomLevel gathered = GatherTriangles(mesh.vertices, mesh.triangles, 0);
+  EXPECT_EQ(gathered.skippedOutOfRange, 2u);
+  EXPECT_EQ(gathered.triangles.size(), 2u);
+}
+
 TEST(BvhBuilder, SkipsDegenerateAndNonFiniteTriangles) {
   MeshData mesh;
   mesh.Add({0, 0, 0}, {1, 0, 0}, {0, 1, 0});

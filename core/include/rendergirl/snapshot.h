@@ -24,6 +24,7 @@ struct BvhStats {
   uint64_t triangles = 0;        ///< triangles placed in leaves
   uint64_t skippedDegenerate = 0;  ///< zero-area triangles left out
   uint64_t skippedNonFinite = 0;   ///< triangles with NaN/inf vertices left out
+  uint64_t skippedOutOfRange = 0;  ///< triangles with a coordinate beyond ±1e18 left out (products would overflow)
   double topSahCost = 0.0;       ///< SAH cost of the top level
   double bottomSahCost = 0.0;    ///< triangle-count-weighted SAH cost of the bottom levels
   double buildMs = 0.0;          ///< time spent building in this call (cached levels cost nothing)

@@ -656,6 +656,7 @@ struct Filtered {
   std::vector<PrimRef> prims;
   uint64_t degenerate = 0;
   uint64_t nonFinite = 0;
+  uint64_t outOfRange = 0;
 };
 
 Filtered FilterTriangles(std::span<const Vec3> vertices, std::span<const Triangle> triangles) {
@@ -670,6 +671,13 @@ Filtered FilterTriangles(std::span<const Vec3> vertices, std::span<const Triangl
     const Vec3 a = vertices[t.v[0]], b = vertices[t.v[1]], c = vertices[t.v[2]];
     if (!IsFinite(a) || !IsFinite(b) || !IsFinite(c)) {
       ++f.nonFinite;
+      continue;
+    }
+    auto inRange = [](const Vec3& p) {
+      return std::fabs(p.x) <= kMaxCoordinate && std::fabs(p.y) <= kMaxCoordinate && std::fabs(p.z) <= kMaxCoordinate;
+    };
+    if (!inRange(a) || !inRange(b) || !inRange(c)) {
+      ++f.outOfRange;
       continue;
     }
     // Double keeps tiny but valid slivers: a float cross product underflows to zero for them.
@@ -754,6 +762,7 @@ BottomLevel BuildBottomLevel(std::span<const Vec3> vertices, std::span<const Tri
   BottomLevel level;
   level.skippedDegenerate = f.degenerate;
   level.skippedNonFinite = f.nonFinite;
+  level.skippedOutOfRange = f.outOfRange;
   level.nodes = Flatten(tree, [](const BuildNode& n) { return EncodeLeaf(n.first, n.count); });
   level.leaves = tree.leaves;
   level.maxDepth = tree.maxDepth;
@@ -768,6 +777,7 @@ BottomLevel GatherTriangles(std::span<const Vec3> vertices, std::span<const Tria
   BottomLevel level;
   level.skippedDegenerate = f.degenerate;
   level.skippedNonFinite = f.nonFinite;
+  level.skippedOutOfRange = f.outOfRange;
   EmitTriangles(vertices, triangles, firstTriangleId, f.prims, level);
   return level;
 }

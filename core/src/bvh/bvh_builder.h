@@ -40,14 +40,22 @@ struct BottomLevel {
   std::vector<RgTriangle> triangles;  ///< RgTriangle.id = firstTriangleId + index within the mesh
   uint64_t skippedDegenerate = 0;     ///< zero-area triangles left out
   uint64_t skippedNonFinite = 0;      ///< triangles with a NaN/inf vertex left out
+  uint64_t skippedOutOfRange = 0;     ///< triangles with a coordinate beyond ±kMaxCoordinate left out
   uint64_t leaves = 0;
   uint32_t maxDepth = 0;
   double sahCost = 0.0;               ///< SahCost(nodes)
   Bounds bounds;                      ///< bounds of the triangles kept
 };
 
+/// Largest object-space coordinate a triangle may have. The intersection tests
+/// multiply coordinate differences (the triangle test's edge functions are
+/// products of two sheared coordinates): beyond about 1e19 those products
+/// overflow float and the tests' answers are no longer defined, so every mode
+/// leaves such triangles out, counted, as it does non-finite ones.
+inline constexpr float kMaxCoordinate = 1e18f;
+
 /// Builds a bottom level over `triangles`, whose vertex indices point into
-/// `vertices` (object space). Degenerate and non-finite triangles are left out
+/// `vertices` (object space). Degenerate, non-finite and out-of-range triangles are left out
 /// and counted; they never enter a bounding box.
 BottomLevel BuildBottomLevel(std::span<const Vec3> vertices, std::span<const Triangle> triangles,
                              uint32_t firstTriangleId, BlasSplit split = BlasSplit::Sah);

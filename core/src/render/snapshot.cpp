@@ -195,6 +195,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
     stats.maxDepth = std::max(stats.maxDepth, level->maxDepth);
     stats.skippedDegenerate += level->skippedDegenerate;
     stats.skippedNonFinite += level->skippedNonFinite;
+    stats.skippedOutOfRange += level->skippedOutOfRange;
     if (keptTriangles > 0)
       stats.bottomSahCost +=
           level->sahCost * static_cast<double>(level->triangles.size()) / static_cast<double>(keptTriangles);
@@ -273,6 +274,9 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   // Cached levels were reported when they were built; a re-render stays quiet.
   if (stats.meshesRebuilt > 0 && (stats.skippedDegenerate > 0 || stats.skippedNonFinite > 0))
     LogWarning("skipped {} degenerate and {} non-finite triangles", stats.skippedDegenerate, stats.skippedNonFinite);
+  if (stats.meshesRebuilt > 0 && stats.skippedOutOfRange > 0)
+    LogWarning("skipped {} triangles with a coordinate beyond ±{:g} (the intersection tests would overflow)",
+               stats.skippedOutOfRange, static_cast<double>(bvh::kMaxCoordinate));
   return snap;
 }
 
