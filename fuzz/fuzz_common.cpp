@@ -25,6 +25,8 @@ RgSceneView Views(const SceneSnapshot& s) {
   v.instances = s.instances.data();
   v.top_count = static_cast<rg_uint>(s.mode == BvhMode::Ordered ? s.topPairs.size() : s.topNodes.size());
   v.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : (s.mode == BvhMode::Ordered ? RG_BVH_ORDERED : RG_BVH_SAH);
+  v.top_cond = s.topCond;
+  v.top_extent = s.topExtent;
   return v;
 }
 
@@ -91,7 +93,8 @@ bool ModesMustAgree(const Scene& scene) {
 void DumpScene(const Scene& scene, const RgRay& r, const RgHit& a, const RgHit& b) {
   std::fprintf(stderr, "ray (%.9g %.9g %.9g) dir (%.9g %.9g %.9g) t (%.9g, %.9g)\n", r.ox, r.oy, r.oz, r.dx, r.dy,
                r.dz, r.tmin, r.tmax);
-  std::fprintf(stderr, "sah: tri %u t %.9g; other: tri %u t %.9g\n", a.triangle, a.t, b.triangle, b.t);
+  std::fprintf(stderr, "sah: tri %u inst %u t %.9g; other: tri %u inst %u t %.9g\n", a.triangle, a.instance, a.t, b.triangle,
+               b.instance, b.t);
   for (size_t i = 0; i < scene.Vertices().size() && i < 64; ++i) {
     const Vec3 v = scene.Vertices()[i];
     std::fprintf(stderr, "v%zu %.9g %.9g %.9g\n", i, v.x, v.y, v.z);
@@ -174,6 +177,7 @@ void CheckTracing(const Scene& scene, std::span<const RgRay> extraRays) {
       if (hitA != hitB) DumpScene(scene, rays[i], first[i], hits[i]);
       Require(hitA == hitB, std::string("sah and ") + BvhModeName(mode) + " agree on hit or miss, ray " +
                                 std::to_string(i));
+      if (hitA && first[i].t != hits[i].t) DumpScene(scene, rays[i], first[i], hits[i]);
       if (hitA) Require(first[i].t == hits[i].t, std::string("sah and ") + BvhModeName(mode) + " agree on t");
     }
   }

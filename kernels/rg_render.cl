@@ -20,7 +20,9 @@
   scene.meshes = meshes;                                                                               \
   scene.instances = instances;                                                                         \
   scene.top_count = (p).top_node_count;                                                                \
-  scene.mode = (p).bvh_mode
+  scene.mode = (p).bvh_mode;                                                                           \
+  scene.top_cond = (p).top_cond;                                                                       \
+  scene.top_extent = (p).top_extent
 
 #define RG_SHADE_VIEW(p, has_normals)                                                                  \
   RgShadeView shade;                                                                                   \

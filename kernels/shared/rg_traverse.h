@@ -29,7 +29,31 @@ typedef struct RgSceneView {
   RG_GLOBAL const RgInstance* instances;
   rg_uint top_count;
   rg_uint mode;
+  /* Transformed instances: the largest condition number of an instance's
+   * 3 x 3 part (||o2w|| ||w2o||, max-row norms), and the largest |coordinate|
+   * of a top-level box or a transformed instance's world origin; both 0 when
+   * every instance is the identity (see rg_top_pad). */
+  float top_cond;
+  float top_extent;
 } RgSceneView;
+
+/* How much the top level's world boxes grow for one ray. A transformed
+ * instance's hits are found on the ray moved into object space, whose origin
+ * and direction round there by about eps * cond * (|org| + |instance origin|
+ * + |t dir|); mapped back, that ray is the world ray shifted by up to as much.
+ * A world box grown by that bound is entered by the world ray no later than
+ * the shifted ray enters the box itself, so culling by box and by the best t
+ * agrees with the object-space tests whatever order instances are visited in
+ * (a grazing ray 7e5 from the origin made sah and paper part by 2e-5 in t
+ * before). |t dir| at a hit is at most |org| plus the largest box coordinate.
+ * 0 when every instance is the identity: object rays are the world ray. */
+#define RG_TOP_PAD_EPS (32.0f * 5.9604645e-8f)
+
+RG_INLINE float rg_top_pad(const RgSceneView* s, rg_float3 org) {
+  if (s->top_cond == 0.0f) return 0.0f;
+  float o = rg_fmax(rg_fmax(rg_fabs(org.x), rg_fabs(org.y)), rg_fabs(org.z));
+  return RG_TOP_PAD_EPS * s->top_cond * (2.0f * o + s->top_extent);
+}
 
 RG_INLINE RgHit rg_miss(void) {
   RgHit h;
@@ -166,6 +190,17 @@ RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint
     /* Once a hit exists, accept t equal to it, so ties can be ordered below. */
     float limit = hit->triangle == RG_INVALID_ID ? hit->t : hit->t * RG_SLAB_SCALE;
     if (!rg_intersect_triangle(r, tri.a, tri.b, tri.c, tmin, limit, &t, &u, &v)) continue;
+    /* Far from the origin a sliver's t rounds by far more than its box's slab
+     * distances do (2e-5 of t at 7e5 from the origin, once). Culling compares
+     * box entries with the best t, so a t before the ray enters the triangle's
+     * own box would make the answer depend on the order of the walk: clamp t to
+     * that entry, which no box containing the triangle is entered after. */
+    float t_box;
+    if (!rg_intersect_box_enter(r, rg_min3(rg_min3(tri.a, tri.b), tri.c), rg_max3(rg_max3(tri.a, tri.b), tri.c), tmin,
+                                limit, &t_box))
+      continue;
+    t = rg_fmax(t, t_box);
+    if (!(t < limit)) continue;
     int better = t < hit->t || (t == hit->t && (tri.id < hit->triangle ||
                                                (tri.id == hit->triangle && instance < hit->instance)));
     if (!better) continue;
@@ -267,6 +302,8 @@ RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 
     return hit;
   }
   RgRayPre world = rg_ray_prepare(org, dir);
+  const float grow = rg_top_pad(s, org);
+  const rg_float3 pad = rg_make_float3(grow, grow, grow);
   int stack_node[RG_STACK_SIZE];
   float stack_t[RG_STACK_SIZE];
   int sp = 0;
@@ -275,8 +312,8 @@ RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 
     RgPairView n = rg_load_pair(s->top2 + cur);
     RG_STEP(hit.pad0);
     float tl, tr;
-    int hl = rg_intersect_box_enter(&world, n.l_lo, n.l_hi, tmin, hit.t, &tl);
-    int hr = rg_intersect_box_enter(&world, n.r_lo, n.r_hi, tmin, hit.t, &tr);
+    int hl = rg_intersect_box_enter(&world, n.l_lo - pad, n.l_hi + pad, tmin, hit.t, &tl);
+    int hr = rg_intersect_box_enter(&world, n.r_lo - pad, n.r_hi + pad, tmin, hit.t, &tr);
     if (hl && n.left < 0) {
       if (rg_trace_instances(s, org, dir, &world, (rg_uint)(~n.left), n.left_count, tmin, any_hit, &hit)) return hit;
       hl = 0;
@@ -298,11 +335,13 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
   RgHit hit = rg_miss();
   hit.t = tmax;
   RgRayPre world = rg_ray_prepare(org, dir);
+  const float grow = rg_top_pad(s, org);
+  const rg_float3 pad = rg_make_float3(grow, grow, grow);
   rg_uint i = 0u;
   while (i < s->top_count) {
     RgNodeView node = rg_load_node(s->top + i);
     RG_STEP(hit.pad0);
-    if (!rg_intersect_box(&world, node.lo, node.hi, tmin, hit.t)) {
+    if (!rg_intersect_box(&world, node.lo - pad, node.hi + pad, tmin, hit.t)) {
       i = (rg_uint)node.escape;
       continue;
     }

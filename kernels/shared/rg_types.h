@@ -178,7 +178,9 @@ typedef struct RgRenderParams {
   rg_uint seed;
   rg_uint count_rays; /* 1: add this launch's rays to the counters (benchmarks) */
   float world_r, world_g, world_b;
-  float pad1;
+  float top_cond;   /* see RgSceneView.top_cond */
+  float top_extent; /* see RgSceneView.top_extent */
+  float pad1, pad2, pad3;
 } RgRenderParams;
 
 #ifdef __cplusplus
@@ -200,7 +202,7 @@ static_assert(sizeof(RgCamera) == 64 && offsetof(RgCamera, width) == 12 && offse
               "RgCamera layout");
 static_assert(sizeof(RgRay) == 32 && offsetof(RgRay, dx) == 16, "RgRay layout");
 static_assert(sizeof(RgHit) == 32 && offsetof(RgHit, instance) == 16, "RgHit layout");
-static_assert(sizeof(RgRenderParams) == 128 && offsetof(RgRenderParams, y0) == 64 &&
+static_assert(sizeof(RgRenderParams) == 144 && offsetof(RgRenderParams, y0) == 64 &&
                   offsetof(RgRenderParams, world_r) == 112,
               "RgRenderParams layout");
 #endif

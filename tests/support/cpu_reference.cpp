@@ -14,6 +14,8 @@ HostViews MakeViews(const SceneSnapshot& s) {
   v.scene.instances = s.instances.data();
   v.scene.top_count = static_cast<rg_uint>(s.mode == BvhMode::Ordered ? s.topPairs.size() : s.topNodes.size());
   v.scene.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : (s.mode == BvhMode::Ordered ? RG_BVH_ORDERED : RG_BVH_SAH);
+  v.scene.top_cond = s.topCond;
+  v.scene.top_extent = s.topExtent;
   v.shade.faces = s.faces.data();
   v.shade.normals = s.normals.data();
   v.shade.materials = s.materials.data();

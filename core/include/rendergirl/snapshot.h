@@ -41,7 +41,9 @@ struct SceneSnapshot {
   std::vector<RgBvhPair> bottomPairs;  ///< ordered mode only; RgMesh node ranges index these
   std::vector<RgTriangle> triangles;   ///< grouped per mesh, in leaf order
   std::vector<RgMesh> meshes;
-  std::vector<RgInstance> instances;   ///< the scene's, then in ordered mode the merged group's (if any)
+  std::vector<RgInstance> instances;
+  float topCond = 0.0f;    ///< largest condition number of a transformed instance (0: all identity)
+  float topExtent = 0.0f;  ///< largest |coordinate| of a top-level box or transformed instance origin (0: all identity)   ///< the scene's, then in ordered mode the merged group's (if any)
   std::vector<RgFace> faces;           ///< load order
   std::vector<float> normals;          ///< 4 floats per normal; empty when the scene has none
   std::vector<RgMaterial> materials;

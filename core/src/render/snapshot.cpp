@@ -202,6 +202,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   }
 
   std::vector<Bounds> instanceBounds(instances.size() + (mergedLevel ? 1 : 0));
+  bool transformed = false;
   snap.instances.reserve(instanceBounds.size());
   for (size_t i = 0; i < instances.size(); ++i) {
     const Instance& inst = instances[i];
@@ -213,6 +214,18 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
     std::copy(inst.transform.m.begin(), inst.transform.m.begin() + 12, rgInst.o2w);
     rgInst.mesh = inst.mesh;
     rgInst.flags = inst.transform.IsIdentity() ? RG_INSTANCE_IDENTITY : 0u;
+    if (!inst.transform.IsIdentity()) {  // the top level's margin for object-space rounding (rg_top_slack)
+      auto rowNorm = [](const Mat4& m) {
+        double worst = 0.0;
+        for (int r = 0; r < 3; ++r)
+          worst = std::max(worst, double(std::fabs(m(r, 0))) + std::fabs(m(r, 1)) + std::fabs(m(r, 2)));
+        return worst;
+      };
+      const double cond = rowNorm(inst.transform) * rowNorm(inverse);
+      snap.topCond = static_cast<float>(std::min<double>(std::max<double>(snap.topCond, cond), 1e30));
+      for (int r = 0; r < 3; ++r) snap.topExtent = std::max(snap.topExtent, std::fabs(inst.transform(r, 3)));
+      transformed = true;
+    }
     snap.instances.push_back(rgInst);
     // Merged instances are reached through the merged one; they stay for shading.
     const bvh::BottomLevel* level = levels[inst.mesh];
@@ -228,6 +241,11 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
     snap.instances.push_back(group);
     if (!mergedLevel->triangles.empty()) instanceBounds.back() = mergedLevel->bounds;
   }
+  if (transformed)  // the top level's boxes: rg_top_pad bounds |t dir| by them
+    for (const Bounds& b : instanceBounds)
+      if (b.Valid())
+        for (float c : {b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z})
+          snap.topExtent = std::max(snap.topExtent, std::fabs(c));
   const auto topStart = Clock::now();
   bvh::TopLevel top =
       mode == BvhMode::Paper ? bvh::BuildTopLevelPaper(instanceBounds) : bvh::BuildTopLevelSah(instanceBounds);
