@@ -22,14 +22,14 @@ for g in $(cd "$d/scenes" && find . -name '*.gz'); do
   gunzip -c "$d/scenes/$g" >"$shared/${g%.gz}"
 done
 export LD_LIBRARY_PATH="$d/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
-export RG_TEST_SOURCE_DIR="$root" RENDERGIRL_CACHE_DIR="$root/.rgcache"
+export RG_TEST_SOURCE_DIR="$root" RENDERGIRL_CACHE_DIR="$root/.rgcache" RG_TEST_CONSOLE="$d/bin/rendergirl"
 rg="$d/bin/rendergirl"
 { nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv; "$rg" devices; } 2>&1 | tee "$out/devices.txt"
 
 if [[ "$what" == *tests* ]] || [ "$what" = all ]; then
   RG_TEST_DEVICE=gpu "$d/bin/rg_device_tests" --gtest_brief=1 >"$out/device_tests_gpu.log" 2>&1
   echo "device tests on GPU: rc=$?"; tail -3 "$out/device_tests_gpu.log"
-  RG_TEST_DEVICE=gpu "$d/bin/rg_render_tests" --gtest_filter='-ConsoleCli.*' --gtest_brief=1 >"$out/render_tests_gpu.log" 2>&1
+  RG_TEST_DEVICE=gpu "$d/bin/rg_render_tests" --gtest_brief=1 >"$out/render_tests_gpu.log" 2>&1
   echo "render tests on GPU: rc=$?"; grep -E "rmse|PASSED|FAILED" "$out/render_tests_gpu.log" | head -20
   if [ "$what" = peer+tests ]; then  # a short shaded figure with the current upload path
     "$rg" bench "$shared/crytek_sponza/sponza.obj" --camera-pos -120,20,0 --camera-target 100,30,0 --fov 60 --width 1920 \

@@ -2,6 +2,7 @@
 // The console with a device list: `render --device LIST` writes the file a
 // one-device render writes, `bench --device LIST` reports each device's share,
 // and a bad list is a one-line error.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <rendergirl/device.h>
 
@@ -35,7 +36,7 @@ std::string Slurp(const std::string& path) {
 Result RunConsole(const std::string& args) {
   static int counter = 0;
   const std::string dir = TempDir("multi_cli_" + std::to_string(getpid()) + "_" + std::to_string(++counter));
-  const std::string cmd = "'" RG_CONSOLE_PATH "' " + args + " >'" + dir + "/out' 2>'" + dir + "/err' </dev/null";
+  const std::string cmd = fmt::format("'{}' {} >'{}/out' 2>'{}/err' </dev/null", ConsolePath(), args, dir, dir);
   const int status = std::system(cmd.c_str());
   Result r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);

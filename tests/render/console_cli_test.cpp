@@ -6,6 +6,7 @@
 #include "support/io_test_util.h"
 #include "support/test_paths.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -40,7 +41,7 @@ Result RunConsole(const std::string& args, const std::string& envPrefix = "") {
   // ctest runs test processes in parallel: the pid keeps their folders apart.
   static int counter = 0;
   std::string dir = test::TempDir("cli_" + std::to_string(getpid()) + "_" + std::to_string(++counter));
-  std::string cmd = envPrefix + " '" RG_CONSOLE_PATH "' " + args + " >'" + dir + "/out' 2>'" + dir + "/err' </dev/null";
+  std::string cmd = fmt::format("{} '{}' {} >'{}/out' 2>'{}/err' </dev/null", envPrefix, test::ConsolePath(), args, dir, dir);
   int status = std::system(cmd.c_str());
   Result r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);

@@ -15,6 +15,16 @@ std::string BundledScene(const std::string& relative) {
   return (std::filesystem::path(SourceDir()) / "scenes" / relative).string();
 }
 
+std::string ConsolePath() {
+  const char* path = std::getenv("RG_TEST_CONSOLE");
+  if (path && *path) return path;
+#ifdef RG_CONSOLE_PATH
+  return RG_CONSOLE_PATH;
+#else
+  return "rendergirl";
+#endif
+}
+
 std::string SharedScene(const std::string& relative) {
   auto p = std::filesystem::path(SourceDir()).parent_path() / "shared" / "scenes" / relative;
   return std::filesystem::exists(p) ? p.string() : std::string();

@@ -12,6 +12,9 @@ std::string SourceDir();
 std::string BundledScene(const std::string& relative);
 /// Absolute path under ../shared/scenes (large scenes not bundled); empty when absent.
 std::string SharedScene(const std::string& relative);
+/// The `rendergirl` console: RG_TEST_CONSOLE from the environment when set
+/// (test binaries carried to another machine), else the one built beside them.
+std::string ConsolePath();
 /// A fresh, empty temporary directory for one test.
 std::string TempDir(const std::string& name);
 

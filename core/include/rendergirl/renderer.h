@@ -109,6 +109,12 @@ class Renderer {
   /// Trace(), TimeTraceOnly() and ProbeLayout() use the first device.
   Frame Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                const ProgressFn& progress = {});
+  /// The same render into `frame`, reusing its buffers: a front end that
+  /// renders frame after frame (animation, benchmarks) saves the allocation,
+  /// page faults and zeroing of a fresh image, which on a GPU cost more than
+  /// the kernels at 4K. `frame` is cleared when the render throws.
+  void Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings, Frame& frame,
+              const ProgressFn& progress = {});
   /// Closest (or any, with anyHit) hits of arbitrary rays; for tests and benchmarks.
   std::vector<RgHit> Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, bool anyHit = false);
   /// Times `repeat` launches of closest-hit primary rays without shading;
@@ -126,6 +132,8 @@ class Renderer {
  private:
   Frame RenderSeveral(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                       const ProgressFn& progress);
+  Frame RenderOne(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
+                  const ProgressFn& progress, Frame* reuse);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
 };

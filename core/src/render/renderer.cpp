@@ -104,18 +104,14 @@ struct DeviceSlot {
   cl::Queue queue;
   cl::Program program;
   cl::Kernel render, aov, traceCamera, traceRays, probe, resolve;
-  // Page-locked staging for frame read-back (GPUs): the device copies into it
-  // at full bus speed, where a read into ordinary memory goes through the
-  // driver's own bounce buffers. Kept between renders of the same size.
-  cl::Memory pinned;
-  size_t pinnedBytes = 0;
-  bool pinnedReadback = false;
+
   bool fromCache = false;
   uint64_t memoryLimit = 0;  // SetMemoryLimit; 0 = as reported
 
   struct SceneBuffers {
     cl::Memory top, bottom, tris, meshes, instances, faces, normals, materials, lights;
     uint32_t topCount = 0, lightCount = 0, instanceCount = 0, hasNormals = 0;
+    float topCond = 0.0f, topExtent = 0.0f;
     uint32_t mode = RG_BVH_SAH;
     Vec3 world;
     uint64_t key = 0;
@@ -214,6 +210,8 @@ struct DeviceSlot {
     b.hasNormals = s.normals.empty() ? 0u : 1u;
     b.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : (ordered ? RG_BVH_ORDERED : RG_BVH_SAH);
     b.world = s.world;
+    b.topCond = s.topCond;
+    b.topExtent = s.topExtent;
     b.key = key;
     b.bytes = bytes;
     b.valid = true;
@@ -240,6 +238,8 @@ struct DeviceSlot {
     p.world_r = scene.world.x;
     p.world_g = scene.world.y;
     p.world_b = scene.world.z;
+    p.top_cond = scene.topCond;
+    p.top_extent = scene.topExtent;
     return p;
   }
 
@@ -297,22 +297,6 @@ struct DeviceSlot {
               "clEnqueueReadBuffer");
   }
 
-  // Reads `bytes` of `m` into `out`, through the pinned staging buffer where enabled.
-  void ReadFrame(cl_mem m, size_t bytes, void* out) {
-    if (!pinnedReadback) return Read(m, bytes, out);
-    if (pinnedBytes != bytes) {
-      pinned = CreateBuffer(CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, bytes);
-      pinnedBytes = bytes;
-    }
-    cl::Check(clEnqueueCopyBuffer(queue.Get(), m, pinned.Get(), 0, 0, bytes, 0, nullptr, nullptr),
-              "clEnqueueCopyBuffer");
-    cl_int err = CL_SUCCESS;
-    void* host = clEnqueueMapBuffer(queue.Get(), pinned.Get(), CL_TRUE, CL_MAP_READ, 0, bytes, 0, nullptr, nullptr, &err);
-    cl::Check(err, "clEnqueueMapBuffer");
-    std::memcpy(out, host, bytes);
-    cl::Check(clEnqueueUnmapMemObject(queue.Get(), pinned.Get(), host, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
-  }
-
   void Fill(cl_mem m, size_t bytes) {
     float zero = 0.0f;
     cl::Check(clEnqueueFillBuffer(queue.Get(), m, &zero, sizeof zero, 0, bytes, 0, nullptr, nullptr),
@@ -345,8 +329,6 @@ struct DeviceSlot {
     traceRays = MakeKernel("rg_trace_rays");
     probe = MakeKernel("rg_probe");
     resolve = MakeKernel("rg_resolve");
-    pinnedReadback = info.type == "gpu";
-    if (const char* e = std::getenv("RENDERGIRL_PINNED_READBACK"); e && *e) pinnedReadback = std::string(e) != "0";
     LogInfo("device [{}] {} ({}), kernels {} in {:.0f} ms", info.index, info.name, info.platform,
             built.fromCache ? "from cache" : "compiled", built.buildMs);
   }
@@ -485,6 +467,18 @@ const RenderStats& Renderer::LastStats() const { return m_impl->stats; }
 
 Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                        const ProgressFn& progress) {
+  return RenderOne(snapshot, camera, settings, progress, nullptr);
+}
+
+void Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
+                      Frame& frame, const ProgressFn& progress) {
+  Frame reuse = std::move(frame);
+  frame = Frame{};
+  frame = RenderOne(snapshot, camera, settings, progress, &reuse);
+}
+
+Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
+                          const ProgressFn& progress, Frame* reuse) {
   return ReleaseOnDeviceError(*this, [&]() -> Frame {
     if (m_impl->slots.size() > 1) return RenderSeveral(snapshot, camera, settings, progress);
     ValidateSettings(settings);
@@ -511,6 +505,13 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
     uint64_t counted[3] = {0, 0, 0};
 
     Frame frame;
+    if (reuse) {  // the caller's buffers: resize() below keeps their pages when the size is unchanged
+      frame.rgba = std::move(reuse->rgba);
+      if (settings.aovs & kAovDepth) frame.depth = std::move(reuse->depth);
+      if (settings.aovs & kAovNormal) frame.normal = std::move(reuse->normal);
+      if (settings.aovs & kAovObject) frame.object = std::move(reuse->object);
+      if (settings.aovs & kAovTriangle) frame.triangle = std::move(reuse->triangle);
+    }
     frame.width = w;
     frame.height = h;
     std::vector<uint32_t> rowSamples(h, 0);
@@ -618,7 +619,7 @@ Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, cons
       d.Launch1D(d.resolve.Get(), pixels);
     }
     frame.rgba.resize(pixels * 4);
-    d.ReadFrame(accumMem, pixels * 16, frame.rgba.data());
+    d.Read(accumMem, pixels * 16, frame.rgba.data());
     for (uint32_t y = 0; y < h && !uniform; ++y) {
       float inv = rowSamples[y] ? 1.0f / static_cast<float>(rowSamples[y]) : 0.0f;
       float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
@@ -896,6 +897,8 @@ std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<cons
     p.top_node_count = d.scene.topCount;
     p.bvh_mode = d.scene.mode;
     p.instance_count = d.scene.instanceCount;
+    p.top_cond = d.scene.topCond;
+    p.top_extent = d.scene.topExtent;
     cl_kernel k = d.traceRays.Get();
     cl_uint arg = d.SetSceneArgs(k, p, false);
     cl_mem rb = rayBuf.Get(), hb = hitBuf.Get();

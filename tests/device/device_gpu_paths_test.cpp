@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
-// Paths GPUs take by default and CPU devices do not: kernels built with
-// RG_VECTOR_LOADS (nodes and triangles read in 16-byte loads), and frames read
-// back through pinned staging. Each must give the same bits as the other path,
-// so both are also run here, on whatever device this host has.
+// Kernels built with RG_VECTOR_LOADS (nodes and triangles in 16-byte loads,
+// the GPU default) against field reads, and frames rendered into a caller's
+// Frame against fresh ones: each must give the same bits as the other path,
+// so both are run here, on whatever device this host has.
 #include <rendergirl/defaults.h>
 #include <rendergirl/obj_loader.h>
 #include <rendergirl/renderer.h>
@@ -25,23 +25,6 @@ bool SameHit(const RgHit& a, const RgHit& b) {
          std::memcmp(&a.t, &b.t, sizeof a.t) == 0 && std::memcmp(&a.u, &b.u, sizeof a.u) == 0 &&
          std::memcmp(&a.v, &b.v, sizeof a.v) == 0;
 }
-
-class ScopedEnv {
- public:
-  ScopedEnv(const char* name, const char* value) : m_name(name) {
-    if (const char* old = std::getenv(m_name)) m_old = old, m_had = true;
-    setenv(m_name, value, 1);
-  }
-  ~ScopedEnv() {
-    if (m_had) setenv(m_name, m_old.c_str(), 1);
-    else unsetenv(m_name);
-  }
-
- private:
-  const char* m_name;
-  std::string m_old;
-  bool m_had = false;
-};
 
 class VectorLoadsEnv {
  public:
@@ -91,8 +74,8 @@ TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
   }
 }
 
-TEST(DevicePinnedReadback, SameFrameAsAPlainRead) {
-  RG_REQUIRE_RENDERER(shared);
+TEST(DeviceFrameReuse, RenderingIntoAFrameGivesTheSameBitsAndKeepsItsBuffers) {
+  RG_REQUIRE_RENDERER(renderer);
   Scene scene;
   LoadObj(test::BundledScene("teapot/teapot.obj"), scene);
   const Camera camera = FrameBounds(scene.WorldBounds(), 40.0f, 1.0f);
@@ -102,23 +85,35 @@ TEST(DevicePinnedReadback, SameFrameAsAPlainRead) {
   RenderSettings s;
   s.width = 40;
   s.height = 30;
-  s.spp = 3;  // 1/3 is inexact: the division must be the host's to the bit
-  Frame frames[2];
-  for (int pinned = 0; pinned < 2; ++pinned) {
-    ScopedEnv env("RENDERGIRL_PINNED_READBACK", pinned ? "1" : "0");
-    Renderer r;
-    r.Open(shared->Device().name);
-    frames[pinned] = r.Render(snap, camera, s);
-    Frame again = r.Render(snap, camera, s);  // the staging buffer is reused
-    EXPECT_EQ(0, std::memcmp(again.rgba.data(), frames[pinned].rgba.data(), again.rgba.size() * sizeof(float)));
-    r.Shutdown();
+  s.spp = 3;  // 1/3 is inexact: the device's division must be the host's to the bit
+  s.aovs = kAovDepth | kAovObject;
+  const Frame fresh = renderer->Render(snap, camera, s);
+  Frame reused;
+  renderer->Render(snap, camera, s, reused);
+  const float* storage = reused.rgba.data();
+  renderer->Render(snap, camera, s, reused);
+  EXPECT_EQ(reused.rgba.data(), storage) << "an image of the same size must reuse the frame's buffer";
+  for (const Frame* f : {&reused}) {
+    ASSERT_EQ(f->rgba.size(), fresh.rgba.size());
+    EXPECT_EQ(0, std::memcmp(f->rgba.data(), fresh.rgba.data(), fresh.rgba.size() * sizeof(float)));
+    EXPECT_EQ(f->depth.size(), fresh.depth.size());
+    EXPECT_EQ(0, std::memcmp(f->depth.data(), fresh.depth.data(), fresh.depth.size() * sizeof(float)));
+    EXPECT_EQ(f->object, fresh.object);
+    EXPECT_TRUE(f->normal.empty() && f->triangle.empty());
+    EXPECT_TRUE(f->complete);
   }
-  ASSERT_EQ(frames[0].rgba.size(), frames[1].rgba.size());
-  EXPECT_TRUE(frames[0].complete && frames[1].complete);
-  EXPECT_EQ(0, std::memcmp(frames[0].rgba.data(), frames[1].rgba.data(), frames[0].rgba.size() * sizeof(float)));
   double sum = 0.0;
-  for (float v : frames[0].rgba) sum += v;
+  for (float v : fresh.rgba) sum += v;
   EXPECT_GT(sum, 0.0) << "the frame must not be black";
+
+  s.width = 24;  // another size: resized, still the same image as a fresh render
+  s.aovs = kAovNone;
+  renderer->Render(snap, camera, s, reused);
+  const Frame fresh2 = renderer->Render(snap, camera, s);
+  ASSERT_EQ(reused.rgba.size(), fresh2.rgba.size());
+  EXPECT_EQ(reused.width, 24u);
+  EXPECT_EQ(0, std::memcmp(reused.rgba.data(), fresh2.rgba.data(), fresh2.rgba.size() * sizeof(float)));
+  EXPECT_TRUE(reused.depth.empty() && reused.object.empty());
 }
 
 }  // namespace
