@@ -118,31 +118,31 @@ for l in open('$out/shaded.jsonl'):
 "
 fi
 
-if [[ "$what" == *readback* ]]; then
-  # Shaded Sponza, frames read back through pinned staging (the GPU default) or straight into the frame.
+if [[ "$what" == *final* ]]; then
+  # The current kernels: trace-only and shaded Sponza (shaded frames rendered into one reused Frame).
   sponza="$shared/crytek_sponza/sponza.obj"
   cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
-  rb="$out/readback.jsonl"; : >"$rb"
+  fin="$out/final.jsonl"; : >"$fin"
   for round in 1 2 3; do
-    for pinned in 1 0; do
-      for size in "1920 1080" "3840 2160"; do
-        set -- $size
-        RENDERGIRL_PINNED_READBACK=$pinned "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh ordered --device gpu \
-          --repeat 5 --light sun:-0.3,-1,-0.2 2>>"$out/readback.err" |
-          python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['pinned_readback']=$pinned; print(json.dumps(r))" >>"$rb"
+    for size in "1920 1080" "3840 2160"; do
+      set -- $size
+      for bvh in ordered sah; do
+        "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh $bvh --device gpu --repeat 7 --trace-only >>"$fin" 2>>"$out/final.err"
       done
+      "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh ordered --device gpu --repeat 5 \
+        --light sun:-0.3,-1,-0.2 >>"$fin" 2>>"$out/final.err"
     done
   done
-  python3 - "$rb" <<'PY'
+  python3 - "$fin" <<'PY'
 import json, sys, statistics
 rows = [json.loads(l) for l in open(sys.argv[1])]
-for (w, h) in sorted({(r['width'], r['height']) for r in rows}):
-    for p in (1, 0):
-        sel = [r for r in rows if (r['width'], r['height'], r['pinned_readback']) == (w, h, p)]
-        m = lambda k: statistics.median(r[k] for r in sel)
-        print(f"shaded {w}x{h} pinned={p}: total {m('total_ms_median'):.2f} ms, kernels {m('kernel_ms_median'):.2f}, "
-              f"launches {m('launch_ms_median'):.2f}, read-back {m('readback_ms_median'):.2f}, "
-              f"{m('rays_per_s')/1e9:.3f} G rays/s all kinds, {m('primary_rays_per_s')/1e9:.3f} G primary/s")
+for key in sorted({(r['bvh'], r['width'], r['height'], r['trace_only']) for r in rows}):
+    sel = [r for r in rows if (r['bvh'], r['width'], r['height'], r['trace_only']) == key]
+    m = lambda k: statistics.median(r[k] for r in sel if k in r)
+    extra = "" if key[3] else (f", total {m('total_ms_median'):.2f} ms, launches {m('launch_ms_median'):.2f}, "
+                               f"read-back {m('readback_ms_median'):.2f}, {m('rays_per_s')/1e9:.3f} G rays/s all kinds")
+    print(f"final {key[0]:7s} {key[1]}x{key[2]} trace_only={key[3]}: kernels {m('kernel_ms_median'):.3f} ms, "
+          f"{m('primary_rays_per_s')/1e9:.3f} G primary/s{extra}")
 PY
 fi
 

@@ -11,6 +11,8 @@ set -uo pipefail
 configure_and_build() {  # in the unpacked sources: OpenCL kept on Linux, only the GPU kernels timed
   sed -i '/^#elif defined ENABLE_OPENCL/{N;d}' tiny_bvh_speedtest.cpp
   sed -i -E 's@^#define (BUILD_(FULLSWEEP|DOUBLE|AVX|NEON|SBVH)|REFIT_|TRAVERSE_)@// &@' tiny_bvh_speedtest.cpp
+  # tiny_ocl insists on OpenGL sharing, which a headless compute card's driver does not offer.
+  sed -i 's@"cl_khr_gl_sharing",@"cl_khr_global_int32_base_atomics",@' tiny_ocl.h
   local inc=/usr/include/CL
   [ -d /usr/local/cuda/include/CL ] && inc=/usr/local/cuda/include/CL
   g++ -O3 -std=c++20 -I"$inc" tiny_bvh_speedtest.cpp -o speedtest -lOpenCL -lpthread
