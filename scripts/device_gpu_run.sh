@@ -146,6 +146,32 @@ for key in sorted({(r['bvh'], r['width'], r['height'], r['trace_only']) for r in
 PY
 fi
 
+if [[ "$what" == *occupancy* ]]; then
+  # rg_trace_camera uses about 88 registers (ptxas -v on the cached PTX): about a third of the SM's
+  # threads resident. Capping registers raises occupancy and may spill: measure both.
+  sponza="$shared/crytek_sponza/sponza.obj"
+  cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
+  occ="$out/occupancy.jsonl"; : >"$occ"
+  for round in 1 2 3; do
+    for regs in 0 64 72 80; do
+      opt=""; [ "$regs" != 0 ] && opt="-cl-nv-maxrregcount=$regs"
+      for size in "1920 1080" "3840 2160"; do
+        set -- $size
+        RENDERGIRL_KERNEL_DEFINES="$opt" "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh ordered --device gpu \
+          --repeat 7 --trace-only 2>>"$out/occupancy.err" |
+          python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['maxrregcount']=$regs; print(json.dumps(r))" >>"$occ"
+      done
+    done
+  done
+  python3 - "$occ" <<'PY'
+import json, sys, statistics
+rows = [json.loads(l) for l in open(sys.argv[1])]
+for key in sorted({(r['width'], r['height'], r['maxrregcount']) for r in rows}):
+    sel = [r['primary_rays_per_s'] for r in rows if (r['width'], r['height'], r['maxrregcount']) == key]
+    print(f"occupancy {key[0]}x{key[1]} maxrregcount={key[2] or 'default'}: {statistics.median(sel)/1e9:.3f} G primary/s ({len(sel)} runs)")
+PY
+fi
+
 if [[ "$what" == *steps* ]]; then
   # Traversal work per ray on this device (kernels built with RG_COUNT_STEPS): must equal PoCL's counts.
   RENDERGIRL_KERNEL_DEFINES=-DRG_COUNT_STEPS "$d/bin/rg_bench" accuracy "$shared/crytek_sponza/sponza.obj" \
