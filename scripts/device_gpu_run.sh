@@ -147,28 +147,32 @@ PY
 fi
 
 if [[ "$what" == *occupancy* ]]; then
-  # rg_trace_camera uses about 88 registers (ptxas -v on the cached PTX): about a third of the SM's
-  # threads resident. Capping registers raises occupancy and may spill: measure both.
+  # Uncapped, rg_trace_camera uses about 88 registers (ptxas -v on the cached PTX), rg_render_pass 128:
+  # a third and a quarter of an SM's threads resident. Capping raises occupancy and may spill:
+  # trace-only and shaded under each cap (72 is the default on NVIDIA; 0 none).
   sponza="$shared/crytek_sponza/sponza.obj"
   cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
   occ="$out/occupancy.jsonl"; : >"$occ"
-  for round in 1 2 3; do
+  for round in 1 2; do
     for regs in 0 64 72 80; do
-      opt=""; [ "$regs" != 0 ] && opt="-cl-nv-maxrregcount=$regs"
       for size in "1920 1080" "3840 2160"; do
         set -- $size
-        RENDERGIRL_KERNEL_DEFINES="$opt" "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh ordered --device gpu \
-          --repeat 7 --trace-only 2>>"$out/occupancy.err" |
-          python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['maxrregcount']=$regs; print(json.dumps(r))" >>"$occ"
+        for mode in "--trace-only" "--light sun:-0.3,-1,-0.2"; do
+          RENDERGIRL_NV_MAXRREGCOUNT=$regs "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh ordered --device gpu \
+            --repeat 7 $mode 2>>"$out/occupancy.err" |
+            python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['maxrregcount']=$regs; print(json.dumps(r))" >>"$occ"
+        done
       done
     done
   done
   python3 - "$occ" <<'PY'
 import json, sys, statistics
 rows = [json.loads(l) for l in open(sys.argv[1])]
-for key in sorted({(r['width'], r['height'], r['maxrregcount']) for r in rows}):
-    sel = [r['primary_rays_per_s'] for r in rows if (r['width'], r['height'], r['maxrregcount']) == key]
-    print(f"occupancy {key[0]}x{key[1]} maxrregcount={key[2] or 'default'}: {statistics.median(sel)/1e9:.3f} G primary/s ({len(sel)} runs)")
+for key in sorted({(r['trace_only'], r['width'], r['height'], r['maxrregcount']) for r in rows}):
+    sel = [r for r in rows if (r['trace_only'], r['width'], r['height'], r['maxrregcount']) == key]
+    k = statistics.median(r['kernel_ms_median'] for r in sel)
+    print(f"occupancy trace_only={key[0]} {key[1]}x{key[2]} maxrregcount={key[3] or 'none'}: kernels {k:.3f} ms, "
+          f"{statistics.median(r['primary_rays_per_s'] for r in sel)/1e9:.3f} G primary/s ({len(sel)} runs)")
 PY
 fi
 

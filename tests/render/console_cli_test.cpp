@@ -50,7 +50,7 @@ Result RunConsole(const std::string& args, const std::string& envPrefix = "") {
   return r;
 }
 
-std::string Cornell() { return "'" + test::BundledScene("cornell_box/cornell_box.obj") + "'"; }
+std::string Cornell() { return fmt::format("'{}'", test::BundledScene("cornell_box/cornell_box.obj")); }
 
 // The first line of stderr, which the contract says starts with "error: ".
 std::string FirstLine(const std::string& s) { return s.substr(0, s.find('\n')); }
@@ -209,7 +209,7 @@ TEST(ConsoleCli, NoOpenClPlatformIsAClearError) {
   EXPECT_EQ(devices.code, 1);
   EXPECT_NE(FirstLine(devices.err).find("no OpenCL platform"), std::string::npos) << devices.err;
   Result render = RunConsole("render " + Cornell() + " -o /tmp/x.png --width 8 --height 8", env);
-  EXPECT_EQ(render.code, 1);
+  EXPECT_EQ(render.code, 1) << render.err;
   EXPECT_NE(FirstLine(render.err).find("no OpenCL platform"), std::string::npos) << render.err;
 }
 

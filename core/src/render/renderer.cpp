@@ -318,6 +318,14 @@ struct DeviceSlot {
     bool vectorLoads = info.type == "gpu";
     if (const char* e = std::getenv("RENDERGIRL_VECTOR_LOADS"); e && *e) vectorLoads = std::string(e) != "0";
     if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
+    // NVIDIA's compiler gives the trace kernel about 88 registers, a third of an
+    // SM's threads; capped at 72, more rays are in flight to hide the dependent
+    // node loads: measured 10% faster on an H100 (docs/PERFORMANCE.md).
+    if (info.platform.find("NVIDIA") != std::string::npos) {
+      std::string regs = "72";
+      if (const char* e = std::getenv("RENDERGIRL_NV_MAXRREGCOUNT"); e && *e) regs = e;
+      if (regs != "0") options += " -cl-nv-maxrregcount=" + regs;
+    }
     // Development and benchmark switches of the kernels (e.g. -DRG_COUNT_STEPS).
     if (const char* e = std::getenv("RENDERGIRL_KERNEL_DEFINES"); e && *e) options += std::string(" ") + e;
     auto built = cl::BuildProgram(context.Get(), ref.device, ref.platform, source, options);
