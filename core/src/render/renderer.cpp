@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <chrono>
 #include <cmath>
@@ -325,6 +326,15 @@ struct DeviceSlot {
       std::string regs = "72";
       if (const char* e = std::getenv("RENDERGIRL_NV_MAXRREGCOUNT"); e && *e) regs = e;
       if (regs != "0") options += " -cl-nv-maxrregcount=" + regs;
+    }
+    // The compiled program depends on PoCL's work-group method (see device.cpp):
+    // name it in the options, so the program cache keeps the two apart.
+    if (info.platform.find("Portable Computing Language") != std::string::npos) {
+      std::string method = "default";
+      if (const char* e = std::getenv("POCL_WORK_GROUP_METHOD"); e && *e) method = e;
+      for (char& c : method)
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+      options += " -DRG_POCL_WORK_GROUP_" + method;
     }
     // Development and benchmark switches of the kernels (e.g. -DRG_COUNT_STEPS).
     if (const char* e = std::getenv("RENDERGIRL_KERNEL_DEFINES"); e && *e) options += std::string(" ") + e;
