@@ -27,7 +27,10 @@ for obj in "$root"/scenes/*/*.obj; do
     { printf '\n#%%mtl\n'; cat "$mtl"; } >>"$seeds/obj/$name"
   fi
 done
-head -c 4096 /dev/urandom >"$seeds/scene/random" 2>/dev/null || true
+# A fixed pseudo-random seed input and a fixed libFuzzer seed: CI runs repeat
+# (RG_FUZZ_SEED=0 for a fresh random run when hunting by hand).
+python3 -c "import hashlib,sys; sys.stdout.buffer.write(b''.join(hashlib.sha256(bytes([i])).digest() for i in range(128)))" \
+  >"$seeds/scene/random"
 cp "$root"/fuzz/regressions/obj/* "$seeds/obj/" 2>/dev/null || true
 cp "$root"/fuzz/regressions/scene/* "$seeds/scene/" 2>/dev/null || true
 
@@ -39,7 +42,7 @@ for target in obj scene; do
   if compgen -G "$root/fuzz/regressions/$target/*" >/dev/null; then
     "$build/fuzz/rg_fuzz_$target" "$root"/fuzz/regressions/$target/* || status=1
   fi
-  "$build/fuzz/rg_fuzz_$target" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+  "$build/fuzz/rg_fuzz_$target" -max_total_time="$seconds" -seed="${RG_FUZZ_SEED:-1}" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
     -artifact_prefix="$build/crashes/$target-" -print_final_stats=1 \
     "$build/corpus/$target" "$seeds/$target" 2>&1 | tee "$build/fuzz-$target.log" | grep -E "^#[0-9]+.*DONE|stat::|ERROR|SUMMARY" || true
   if grep -qE "ERROR: (libFuzzer|AddressSanitizer|UndefinedBehaviorSanitizer|LeakSanitizer)|fuzz check failed|runtime error" "$build/fuzz-$target.log"; then
