@@ -320,12 +320,12 @@ struct DeviceSlot {
     if (const char* e = std::getenv("RENDERGIRL_VECTOR_LOADS"); e && *e) vectorLoads = std::string(e) != "0";
     if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
     // NVIDIA's compiler gives the trace kernel about 88 registers, a third of an
-    // SM's threads; capped at 72, more rays are in flight to hide the dependent
-    // node loads: measured 10% faster on an H100 (docs/PERFORMANCE.md).
+    // SM's threads; capped at 72 it ran 10% faster trace-only on an H100
+    // (docs/PERFORMANCE.md). The shading kernel (128 registers) has not been
+    // measured under a cap, so the cap is opt-in: RENDERGIRL_NV_MAXRREGCOUNT=72.
     if (info.platform.find("NVIDIA") != std::string::npos) {
-      std::string regs = "72";
-      if (const char* e = std::getenv("RENDERGIRL_NV_MAXRREGCOUNT"); e && *e) regs = e;
-      if (regs != "0") options += " -cl-nv-maxrregcount=" + regs;
+      if (const char* e = std::getenv("RENDERGIRL_NV_MAXRREGCOUNT"); e && *e && std::string(e) != "0")
+        options += std::string(" -cl-nv-maxrregcount=") + e;
     }
     // The compiled program depends on PoCL's work-group method (see device.cpp):
     // name it in the options, so the program cache keeps the two apart.
