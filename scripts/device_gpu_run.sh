@@ -149,7 +149,7 @@ fi
 if [[ "$what" == *occupancy* ]]; then
   # Uncapped, rg_trace_camera uses about 88 registers (ptxas -v on the cached PTX), rg_render_pass 128:
   # a third and a quarter of an SM's threads resident. Capping raises occupancy and may spill:
-  # trace-only and shaded under each cap (72 is the default on NVIDIA; 0 none).
+  # trace-only and shaded under each cap (RENDERGIRL_NV_MAXRREGCOUNT; 0: none, the default).
   sponza="$shared/crytek_sponza/sponza.obj"
   cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
   occ="$out/occupancy.jsonl"; : >"$occ"
