@@ -28,6 +28,13 @@ def _make_items(found):
     for d in found or []:
         items.append((str(d["index"]), "%d: %s" % (d["index"], d["name"]),
                       "%s, %s, %d compute units" % (d["platform"], d["type"], d["compute_units"])))
+    found = found or []
+    gpus = [str(d["index"]) for d in found if d["type"] == "gpu"]
+    if len(gpus) > 1:
+        items.append(("GPUS", "All GPUs", "One frame split over every GPU (%s)" % ", ".join(gpus)))
+    if len(found) > 1:
+        items.append(("ALL", "All devices",
+                      "One frame split over every device; a CPU beside a fast GPU can make it slower"))
     return items
 
 
@@ -44,4 +51,8 @@ def spec(choice):
         return ""
     if choice == "CPU":
         return "cpu"
+    if choice == "ALL":
+        return "all"
+    if choice == "GPUS":
+        return ",".join(str(d["index"]) for d in (_listed or []) if d["type"] == "gpu") or "gpu"
     return choice

@@ -18,6 +18,11 @@ set(cases default_cube instances camera_tilted_rolled camera_shifted camera_sens
 set(run ${CMAKE_CURRENT_SOURCE_DIR}/run.py)
 set(zip ${CMAKE_CURRENT_BINARY_DIR}/rendergirl-addon.zip)
 
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME blender.devices_menu
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/devices_menu_test.py ${PROJECT_SOURCE_DIR}/blender_addon/rendergirl)
+set_tests_properties(blender.devices_menu PROPERTIES LABELS blender PASS_REGULAR_EXPRESSION "PASS devices_menu")
+
 add_test(NAME blender.addon_zip
   COMMAND ${PROJECT_SOURCE_DIR}/scripts/build_addon.sh --skip-build --build-dir ${PROJECT_BINARY_DIR} --output ${zip})
 set_tests_properties(blender.addon_zip PROPERTIES LABELS blender FIXTURES_SETUP rg_addon_zip)
