@@ -75,6 +75,19 @@ uint64_t SnapshotKey(const SceneSnapshot& s) {
   return h;
 }
 
+// Rays of a finished render: primary from the samples each row received (its
+// width each), shadow and secondary from the device counters, which must agree.
+void TallyRays(RenderStats& stats, const std::vector<uint32_t>& rowSamples, uint32_t width, const uint64_t* counted,
+               bool countRays) {
+  stats.primaryRays = 0;
+  for (uint32_t n : rowSamples) stats.primaryRays += static_cast<uint64_t>(n) * width;
+  if (countRays && counted[RG_COUNT_PRIMARY] != stats.primaryRays)
+    throw Error(fmt::format("ray counters disagree with the launches ({} counted, {} launched)",
+                            counted[RG_COUNT_PRIMARY], stats.primaryRays));
+  stats.shadowRays = counted[RG_COUNT_SHADOW];
+  stats.secondaryRays = counted[RG_COUNT_SECONDARY];
+}
+
 std::string MiB(uint64_t bytes) { return fmt::format("{:.1f} MiB", static_cast<double>(bytes) / (1024.0 * 1024.0)); }
 
 // An OpenCL failure in the middle of work (a lost device, a kernel that
@@ -615,13 +628,7 @@ Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, c
         cancelled = impl.cancel.load();
       }
     }
-    stats.primaryRays = 0;
-    for (uint32_t y = 0; y < h; ++y) stats.primaryRays += static_cast<uint64_t>(rowSamples[y]) * w;
-    if (settings.countRays && counted[RG_COUNT_PRIMARY] != stats.primaryRays)
-      throw Error(fmt::format("ray counters disagree with the launches ({} counted, {} launched)",
-                              counted[RG_COUNT_PRIMARY], stats.primaryRays));
-    stats.shadowRays = counted[RG_COUNT_SHADOW];
-    stats.secondaryRays = counted[RG_COUNT_SECONDARY];
+    TallyRays(stats, rowSamples, w, counted, settings.countRays);
 
     auto readStart = Clock::now();
     // Every row has the same samples unless the render was cancelled: the
@@ -890,12 +897,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
   }
   if (failed == active.size()) std::rethrow_exception(firstError);
 
-  for (uint32_t y = 0; y < h; ++y) stats.primaryRays += static_cast<uint64_t>(rowSamples[y]) * w;
-  if (settings.countRays && counted[RG_COUNT_PRIMARY] != stats.primaryRays)
-    throw Error(fmt::format("ray counters disagree with the launches ({} counted, {} launched)",
-                            counted[RG_COUNT_PRIMARY], stats.primaryRays));
-  stats.shadowRays = counted[RG_COUNT_SHADOW];
-  stats.secondaryRays = counted[RG_COUNT_SECONDARY];
+  TallyRays(stats, rowSamples, w, counted, settings.countRays);
   const bool cancelled = impl.cancel.load();
   frame.complete = std::all_of(rowSamples.begin(), rowSamples.end(), [&](uint32_t n) { return n == spp; });
   stats.totalMs = MsSince(start);
