@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 
+#include "support/run_program.h"
 #include "support/test_paths.h"
 
 #ifdef RG_CONSOLE_PATH
@@ -21,28 +22,12 @@
 namespace rg::test {
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using Result = ProgramResult;
 
 Result RunConsole(const std::string& args) {
-  static int counter = 0;
-  const std::string dir = TempDir("multi_cli_" + std::to_string(getpid()) + "_" + std::to_string(++counter));
-  const std::string cmd = fmt::format("'{}' {} >'{}/out' 2>'{}/err' </dev/null", ConsolePath(), args, dir, dir);
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  r.out = Slurp(dir + "/out");
-  r.err = Slurp(dir + "/err");
-  return r;
+  // One folder per test process: ctest runs them in parallel.
+  static const std::string dir = TempDir("multi_cli_" + std::to_string(getpid()));
+  return RunProgram(ConsolePath(), args, dir);
 }
 
 // Two contexts on the test device, or RG_TEST_MULTI_DEVICE.
@@ -72,7 +57,7 @@ TEST(DeviceMultiConsole, RenderOnTwoDevicesWritesTheOneDeviceFile) {
   ASSERT_EQ(a.code, 0) << a.err;
   ASSERT_EQ(b.code, 0) << b.err;
   EXPECT_NE(b.out.find("on 2 devices ("), std::string::npos) << b.out;
-  const std::string imageOne = Slurp(dir + "/one.exr"), imageTwo = Slurp(dir + "/two.exr");
+  const std::string imageOne = ReadWholeFile(dir + "/one.exr"), imageTwo = ReadWholeFile(dir + "/two.exr");
   ASSERT_GT(imageOne.size(), 1000u);
   EXPECT_TRUE(imageOne == imageTwo) << "the EXR files (colour and every AOV) differ";
 }

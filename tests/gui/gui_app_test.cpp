@@ -11,6 +11,7 @@
 
 #include "camera_control.h"
 #include "support/image_compare.h"
+#include "support/run_program.h"
 #include "support/test_paths.h"
 
 #include <gtest/gtest.h>
@@ -36,34 +37,16 @@
 namespace rg {
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using Result = test::ProgramResult;
+using test::ReadWholeFile;
 
 std::string Quote(const std::string& s) { return "'" + s + "'"; }
 
 // Runs `program args` with stdout and stderr kept; a hung app is stopped by
 // timeout(1) (exit 124) rather than hanging the suite.
 Result RunProgram(const std::string& program, const std::string& args, const std::string& dir,
-           const std::string& env = "") {
-  static int counter = 0;
-  const std::string tag = dir + "/run" + std::to_string(++counter);
-  const std::string cmd = env + " timeout 60 " + Quote(program) + " " + args + " >" + Quote(tag + ".out") + " 2>" +
-                          Quote(tag + ".err") + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  r.out = Slurp(tag + ".out");
-  r.err = Slurp(tag + ".err");
-  return r;
+                  const std::string& env = "") {
+  return test::RunProgram(program, args, dir, env, 60);
 }
 
 // The app never touches the user's settings: each run gets a settings file
@@ -333,7 +316,7 @@ TEST(WxSettings, SizeSamplesBvhAndFolderAreRemembered) {
                             Quote(dir + "/renders/first.exr") + " --quit-after",
                         dir);
   ASSERT_EQ(first.code, 0) << first.err;
-  const std::string ini = Slurp(dir + "/settings.ini");
+  const std::string ini = ReadWholeFile(dir + "/settings.ini");
   EXPECT_NE(ini.find("SaveDir=" + dir + "/renders"), std::string::npos) << ini;
   EXPECT_NE(ini.find("Bvh=paper"), std::string::npos) << ini;
   EXPECT_NE(ini.find("SaveFormat=3"), std::string::npos) << ini;
@@ -350,7 +333,7 @@ TEST(WxSettings, DefaultFileFollowsXdgConfigHome) {
   const std::string dir = test::TempDir("gui_xdg_" + std::to_string(getpid()));
   Result r = RunProgram(RG_WX_APP_PATH, "--width 40 --quit-after", dir, "XDG_CONFIG_HOME=" + Quote(dir + "/xdg"));
   ASSERT_EQ(r.code, 0) << r.err;
-  const std::string ini = Slurp(dir + "/xdg/rendergirl/rendergirl-wx.ini");
+  const std::string ini = ReadWholeFile(dir + "/xdg/rendergirl/rendergirl-wx.ini");
   EXPECT_NE(ini.find("Width=40"), std::string::npos) << ini;
 }
 

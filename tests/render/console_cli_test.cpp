@@ -4,6 +4,7 @@
 #include <rendergirl/image_io.h>
 
 #include "support/io_test_util.h"
+#include "support/run_program.h"
 #include "support/test_paths.h"
 
 #include <fmt/format.h>
@@ -24,30 +25,14 @@ namespace {
 #error "the console tests need the rendergirl target"
 #endif
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using Result = test::ProgramResult;
+using test::ReadWholeFile;
 
 // Runs the console with `args` (already shell-quoted where needed).
 Result RunConsole(const std::string& args, const std::string& envPrefix = "") {
-  // ctest runs test processes in parallel: the pid keeps their folders apart.
-  static int counter = 0;
-  std::string dir = test::TempDir("cli_" + std::to_string(getpid()) + "_" + std::to_string(++counter));
-  std::string cmd = fmt::format("{} '{}' {} >'{}/out' 2>'{}/err' </dev/null", envPrefix, test::ConsolePath(), args, dir, dir);
-  int status = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  r.out = Slurp(dir + "/out");
-  r.err = Slurp(dir + "/err");
-  return r;
+  // One folder per test process: ctest runs them in parallel.
+  static const std::string dir = test::TempDir("cli_" + std::to_string(getpid()));
+  return test::RunProgram(test::ConsolePath(), args, dir, envPrefix);
 }
 
 std::string Cornell() { return fmt::format("'{}'", test::BundledScene("cornell_box/cornell_box.obj")); }
@@ -226,7 +211,7 @@ TEST(ConsoleCli, BenchWritesTheContractedJsonFields) {
   std::string json = test::TempDir("cli_bench") + "/bench.json";
   Result r = RunConsole("bench " + Cornell() + " --width 32 --height 32 --repeat 2 --trace-only --json '" + json + "'");
   ASSERT_EQ(r.code, 0) << r.err;
-  std::string text = Slurp(json);
+  std::string text = ReadWholeFile(json);
   for (const char* key : {"device", "bvh", "width", "height", "spp", "triangles", "build_ms", "bvh_bytes",
                           "scene_bytes", "kernel_ms_median", "total_ms_median", "primary_rays_per_s"})
     EXPECT_NE(text.find(std::string("\"") + key + "\":"), std::string::npos) << key << " in " << text;
