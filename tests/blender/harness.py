@@ -78,18 +78,23 @@ def _passes(path):
     return out
 
 
+def _render_passes(sc, work, name, normal):
+    """Renders with the scene's engine to an EXR with the Depth (and Normal) pass; returns the passes."""
+    vl = bpy.context.view_layer
+    vl.use_pass_z = True
+    vl.use_pass_normal = normal
+    path = os.path.join(work, name + ".exr")
+    _exr_settings(sc, path)
+    bpy.ops.render.render(write_still=True)
+    check(os.path.exists(path), "%s wrote %s" % (sc.render.engine, os.path.basename(path)))
+    return _passes(path)
+
+
 def render_rendergirl(sc, work, name, samples=1, normal=False):
     sc.render.engine = "RENDERGIRL"
     sc.rendergirl.samples = samples
     sc.rendergirl.device = "CPU"
-    vl = bpy.context.view_layer
-    vl.use_pass_z = True
-    vl.use_pass_normal = normal
-    path = os.path.join(work, name + "_rg.exr")
-    _exr_settings(sc, path)
-    bpy.ops.render.render(write_still=True)
-    check(os.path.exists(path), "RenderGirl wrote %s" % os.path.basename(path))
-    return _passes(path)
+    return _render_passes(sc, work, name + "_rg", normal)
 
 
 def render_cycles(sc, work, name, samples=4, normal=False):
@@ -98,13 +103,7 @@ def render_cycles(sc, work, name, samples=4, normal=False):
     sc.cycles.use_denoising = False
     sc.cycles.device = "CPU"
     sc.render.filter_size = 0.01  # a point filter: each pixel sees only its own samples
-    vl = bpy.context.view_layer
-    vl.use_pass_z = True
-    vl.use_pass_normal = normal
-    path = os.path.join(work, name + "_cycles.exr")
-    _exr_settings(sc, path)
-    bpy.ops.render.render(write_still=True)
-    return _passes(path)
+    return _render_passes(sc, work, name + "_cycles", normal)
 
 
 def edges(mask):
