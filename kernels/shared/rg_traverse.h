@@ -84,11 +84,11 @@ RG_INLINE rg_float3 rg_xform_normal(RG_GLOBAL const float* m, rg_float3 n) {
                         m[2] * n.x + m[6] * n.y + m[10] * n.z);
 }
 
-/* Nodes and triangles as the walk reads them. With RG_VECTOR_LOADS (set for
- * GPUs) they come in 16-byte loads: the buffers are 64-byte aligned and every
- * record a multiple of 16 bytes, but a struct of floats alone is only known to
- * be 4-byte aligned, so field reads compile to one 4-byte load each. PoCL's
- * vectoriser measured faster with field reads. Same values either way. */
+/* Nodes and triangles as the walk reads them. With RG_VECTOR_LOADS (the
+ * default on every device) they come in 16-byte loads: the buffers are 64-byte
+ * aligned and every record a multiple of 16 bytes, but a struct of floats alone
+ * is only known to be 4-byte aligned, so field reads compile to one 4-byte load
+ * each. Same values either way; the host always reads fields. */
 typedef struct RgPairView {
   rg_float3 l_lo, l_hi, r_lo, r_hi;
   int left, right;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 // Kernels built with RG_VECTOR_LOADS (nodes and triangles in 16-byte loads,
-// the GPU default) against field reads, and frames rendered into a caller's
+// the default) against field reads, and frames rendered into a caller's
 // Frame against fresh ones: each must give the same bits as the other path,
 // so both are run here, on whatever device this host has.
 #include <rendergirl/defaults.h>

@@ -326,10 +326,12 @@ struct DeviceSlot {
     queue = cl::Queue(clCreateCommandQueue(context.Get(), ref.device, CL_QUEUE_PROFILING_ENABLE, &err));
     cl::Check(err, "clCreateCommandQueue");
     std::string source = cl::LoadKernelSource("rg_render.cl");
-    // GPUs read nodes and triangles in 16-byte loads; PoCL's work-item
-    // vectoriser measured faster with one load per field (kernels/shared/rg_traverse.h).
+    // Nodes and triangles in 16-byte loads (kernels/shared/rg_traverse.h):
+    // 11% faster on GPUs, and on PoCL with its cbs work-group method no slower
+    // (field reads won only under its loop vectoriser). RENDERGIRL_VECTOR_LOADS=0
+    // reads field by field, for comparisons.
     std::string options = "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt";
-    bool vectorLoads = info.type == "gpu";
+    bool vectorLoads = true;
     if (const char* e = std::getenv("RENDERGIRL_VECTOR_LOADS"); e && *e) vectorLoads = std::string(e) != "0";
     if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
     // NVIDIA's compiler gives the trace kernel about 88 registers, a third of an
