@@ -204,20 +204,25 @@ def plot_scale(rows, path, device):
 
 
 def plot_spp(rows, path, device):
-    rows = sorted(rows, key=lambda r: r["spp"])
+    # One line per scene (solid: sRGB-encoded RMSE, dashed: linear), so a user can pick a point.
+    scenes = sorted({scene_label(r) for r in rows})
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
-    for field, name in (("rmse_srgb", "sRGB-encoded"), ("rmse_linear", "linear")):
-        axes[0].loglog([r["spp"] for r in rows], [max(r[field], 1e-9) for r in rows], "o-", label=name)
-        axes[1].loglog([r["total_ms_median"] for r in rows], [max(r[field], 1e-9) for r in rows], "o-", label=name)
+    for i, scene in enumerate(scenes):
+        sel = sorted((r for r in rows if scene_label(r) == scene), key=lambda r: r["spp"])
+        colour = f"C{i}"
+        for field, style, name in (("rmse_srgb", "o-", "sRGB"), ("rmse_linear", "s--", "linear")):
+            ys = [max(r[field], 1e-9) for r in sel]
+            label = f"{scene} {sel[0]['width']}x{sel[0]['height']}, {name}"
+            axes[0].loglog([r["spp"] for r in sel], ys, style, color=colour, label=label, markersize=4)
+            axes[1].loglog([r["total_ms_median"] for r in sel], ys, style, color=colour, label=label, markersize=4)
     axes[0].set_xlabel("samples per pixel")
     axes[1].set_xlabel("render time, median (ms)")
-    for ax in axes:
-        ax.set_ylabel(f"RMSE against {rows[0]['reference_spp']} spp")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
     r0 = rows[0]
-    fig.suptitle(f"Antialiasing convergence: {scene_label(r0)}, {r0['width']}x{r0['height']}, {r0['bvh']} BVH, "
-                 f"{device}, reference {r0['reference_spp']} spp")
+    for ax in axes:
+        ax.set_ylabel(f"RMSE against {r0['reference_spp']} spp")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Samples against error and time: {r0['bvh']} BVH, {device}, reference {r0['reference_spp']} spp")
     caption(fig, "Stratified samples per pixel; RMSE over R, G, B; times from `rendergirl bench` at the same spp.")
     save(fig, path)
 
