@@ -329,8 +329,12 @@ RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 
   return hit;
 }
 
-/* Closest hit (any_hit = 0) or any hit in (tmin, tmax). */
+/* Closest hit (any_hit = 0) or any hit in (max(tmin, 0), tmax). */
 RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
+  /* Nothing behind the origin: the conservative margins (RG_SLAB_SCALE on the
+   * far distance and on the best t) widen only non-negative distances, so a
+   * negative tmin (or a NaN one) counts as 0 and every mode culls alike. */
+  tmin = rg_fmax(tmin, 0.0f);
   if (s->mode == RG_BVH_ORDERED) return rg_trace_ordered(s, org, dir, tmin, tmax, any_hit);
   RgHit hit = rg_miss();
   hit.t = tmax;

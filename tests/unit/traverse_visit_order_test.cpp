@@ -47,5 +47,31 @@ TEST(TraverseVisitOrder, FarGrazingSliverInstancesGiveOneHitInEveryMode) {
   EXPECT_EQ(hits[0].instance, 4u);
 }
 
+TEST(TraverseVisitOrder, NegativeTminCountsAsZeroInEveryMode) {
+  // The margins that keep culling conservative widen non-negative distances
+  // only; a fuzzed ray with tmin = -1.7 made sah and paper keep different
+  // instances of a triangle behind its origin. Nothing behind the origin is hit.
+  Scene scene;
+  const Vec3 v[] = {{-1, -1, -2}, {1, -1, -2}, {0, 1, -2}};
+  scene.AddVertices(v);
+  const Triangle t[] = {Triangle{{0, 1, 2}}};
+  const uint32_t mesh = scene.AddMesh("behind", t);
+  for (int i = 0; i < 8; ++i) scene.AddInstance(mesh, Mat4::Translate({0.0f, 0.0f, -0.001f * static_cast<float>(i)}));
+  RgRay ray{};
+  ray.dz = 1.0f;  // from the origin along +z: every instance lies behind it
+  ray.tmin = -10.0f, ray.tmax = INFINITY;
+  RgRay ahead = ray;
+  ahead.dz = -1.0f;
+  SnapshotBuilder builder;
+  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered}) {
+    SCOPED_TRACE(BvhModeName(mode));
+    const SceneSnapshot snap = builder.Build(scene, mode);
+    EXPECT_EQ(test::CpuTrace(snap, std::span(&ray, 1))[0].triangle, RG_INVALID_ID) << "a hit behind the origin";
+    const RgHit hit = test::CpuTrace(snap, std::span(&ahead, 1))[0];
+    EXPECT_EQ(hit.instance, 0u);  // the nearest copy ahead, at t = 2
+    EXPECT_EQ(hit.t, 2.0f);
+  }
+}
+
 }  // namespace
 }  // namespace rg
