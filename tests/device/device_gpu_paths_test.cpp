@@ -8,6 +8,7 @@
 #include <rendergirl/renderer.h>
 #include <rendergirl/snapshot.h>
 
+#include "support/kernel_values.h"
 #include "support/shared_renderer.h"
 #include "support/test_paths.h"
 
@@ -21,27 +22,9 @@ namespace rg {
 namespace {
 
 bool SameHit(const RgHit& a, const RgHit& b) {
-  return a.triangle == b.triangle && a.instance == b.instance && a.slot == b.slot &&
-         std::memcmp(&a.t, &b.t, sizeof a.t) == 0 && std::memcmp(&a.u, &b.u, sizeof a.u) == 0 &&
-         std::memcmp(&a.v, &b.v, sizeof a.v) == 0;
+  return a.triangle == b.triangle && a.instance == b.instance && a.slot == b.slot && test::SameBits(a.t, b.t) &&
+         test::SameBits(a.u, b.u) && test::SameBits(a.v, b.v);
 }
-
-class VectorLoadsEnv {
- public:
-  explicit VectorLoadsEnv(const char* value) {
-    if (const char* old = std::getenv(kName)) m_old = old, m_had = true;
-    setenv(kName, value, 1);
-  }
-  ~VectorLoadsEnv() {
-    if (m_had) setenv(kName, m_old.c_str(), 1);
-    else unsetenv(kName);
-  }
-
- private:
-  static constexpr const char* kName = "RENDERGIRL_VECTOR_LOADS";
-  std::string m_old;
-  bool m_had = false;
-};
 
 TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
   RG_REQUIRE_RENDERER(shared);
@@ -55,7 +38,7 @@ TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
   for (int m = 0; m < 3; ++m)  // paper mode tests every triangle a ray's object box admits: fewer rays
     rays[m] = PixelCentreRays(camera, modes[m] == BvhMode::Paper ? 24 : 96, modes[m] == BvhMode::Paper ? 24 : 96);
   for (int vector = 0; vector < 2; ++vector) {
-    VectorLoadsEnv env(vector ? "1" : "0");
+    test::ScopedEnv env("RENDERGIRL_VECTOR_LOADS", vector ? "1" : "0");
     Renderer r;
     r.Open(shared->Device().name);
     for (int m = 0; m < 3; ++m) hits[vector][m] = r.Trace(builder.Build(scene, modes[m]), rays[m]);

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "support/kernel_values.h"
 #include "support/cpu_reference.h"
 #include "support/embree_reference.h"
 #include "support/shared_renderer.h"
@@ -92,10 +93,6 @@ bool IsClosed(const Scene& scene) {
       ++uses[key];
     }
   return std::all_of(uses.begin(), uses.end(), [](const auto& e) { return e.second == 2; });
-}
-
-bool SameBits(float a, float b) {
-  return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
 std::string Describe(const RgHit& h) {

@@ -21,22 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Sets an environment variable for the life of the object.
-class ScopedEnv {
- public:
-  ScopedEnv(const char* name, const std::string& value) : m_name(name) {
-    if (const char* old = std::getenv(name)) m_old = old;
-    setenv(name, value.c_str(), 1);
-  }
-  ~ScopedEnv() {
-    if (m_old) setenv(m_name, m_old->c_str(), 1);
-    else unsetenv(m_name);
-  }
-
- private:
-  const char* m_name;
-  std::optional<std::string> m_old;
-};
 
 std::string DeviceSpec() {
   const char* spec = std::getenv("RG_TEST_DEVICE");
@@ -46,7 +30,7 @@ std::string DeviceSpec() {
 TEST(ProgramCache, SecondOpenLoadsTheCachedBinary) {
   if (ListDevices().empty()) GTEST_SKIP() << "no OpenCL device on this host";
   std::string dir = test::TempDir("program_cache");
-  ScopedEnv cache("RENDERGIRL_CACHE_DIR", dir);
+  test::ScopedEnv cache("RENDERGIRL_CACHE_DIR", dir);
   Renderer first;
   first.Open(DeviceSpec());
   EXPECT_FALSE(first.KernelsFromCache());
@@ -66,10 +50,10 @@ TEST(ProgramCache, SecondOpenLoadsTheCachedBinary) {
 TEST(ProgramCache, ChangedSourceIsNotServedFromCache) {
   if (ListDevices().empty()) GTEST_SKIP() << "no OpenCL device on this host";
   std::string dir = test::TempDir("program_cache_changed");
-  ScopedEnv cache("RENDERGIRL_CACHE_DIR", dir);
+  test::ScopedEnv cache("RENDERGIRL_CACHE_DIR", dir);
   std::string kernels = test::TempDir("kernel_override_changed");
   fs::copy(fs::path(test::SourceDir()) / "kernels", kernels, fs::copy_options::recursive);
-  ScopedEnv override("RENDERGIRL_KERNEL_DIR", kernels);
+  test::ScopedEnv override("RENDERGIRL_KERNEL_DIR", kernels);
   Renderer a;
   a.Open(DeviceSpec());
   a.Shutdown();
@@ -85,14 +69,14 @@ TEST(ProgramCache, ChangedSourceIsNotServedFromCache) {
 
 TEST(ProgramBuild, CompilerErrorsComeBackWithTheLog) {
   if (ListDevices().empty()) GTEST_SKIP() << "no OpenCL device on this host";
-  ScopedEnv cache("RENDERGIRL_CACHE_DIR", "off");
+  test::ScopedEnv cache("RENDERGIRL_CACHE_DIR", "off");
   std::string kernels = test::TempDir("kernel_override_broken");
   fs::copy(fs::path(test::SourceDir()) / "kernels", kernels, fs::copy_options::recursive);
   {
     std::ofstream out(fs::path(kernels) / "rg_render.cl", std::ios::app);
     out << "\n__kernel void rg_broken(void) { this_is_not_declared = 1; }\n";
   }
-  ScopedEnv override("RENDERGIRL_KERNEL_DIR", kernels);
+  test::ScopedEnv override("RENDERGIRL_KERNEL_DIR", kernels);
   Renderer r;
   std::string message = test::ErrorMessage([&] { r.Open(DeviceSpec()); });
   EXPECT_NE(message.find("kernel build failed"), std::string::npos) << message;
@@ -103,7 +87,7 @@ TEST(ProgramBuild, CompilerErrorsComeBackWithTheLog) {
 TEST(ProgramBuild, MissingOverrideFileIsNamed) {
   if (ListDevices().empty()) GTEST_SKIP() << "no OpenCL device on this host";
   std::string kernels = test::TempDir("kernel_override_empty");
-  ScopedEnv override("RENDERGIRL_KERNEL_DIR", kernels);
+  test::ScopedEnv override("RENDERGIRL_KERNEL_DIR", kernels);
   Renderer r;
   std::string message = test::ErrorMessage([&] { r.Open(DeviceSpec()); });
   EXPECT_NE(message.find("rg_render.cl"), std::string::npos) << message;

@@ -20,6 +20,7 @@
 #include <string>
 #include <thread>
 
+#include "support/kernel_values.h"
 #include "support/cpu_reference.h"
 #include "support/shared_renderer.h"
 #include "support/test_paths.h"
@@ -57,10 +58,6 @@ void Load(const std::string& relative, float aspect, LitScene& out) {
   } else {
     out.scene.AddLight(DefaultLight(out.camera, b));
   }
-}
-
-bool SameBits(float a, float b) {
-  return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
 class DeviceRender : public ::testing::TestWithParam<const char*> {};

@@ -112,9 +112,11 @@ TEST(RobustResources, FailedKernelBuildIsReportedAndTheNextOpenWorks) {
   rg.Shutdown();
   sm.Initialize();
   sm.LoadObj(BundledScene("cornell_box/cornell_box.obj"));
-  ASSERT_EQ(setenv("RENDERGIRL_KERNEL_DIR", BrokenKernelDir().c_str(), 1), 0);
-  const std::string message = ErrorMessage([] { RenderGirlShared::Get().Initialize(DeviceSpec()); });
-  unsetenv("RENDERGIRL_KERNEL_DIR");
+  std::string message;
+  {
+    ScopedEnv broken("RENDERGIRL_KERNEL_DIR", BrokenKernelDir());
+    message = ErrorMessage([] { RenderGirlShared::Get().Initialize(DeviceSpec()); });
+  }
   EXPECT_NE(message.find("kernel build failed"), std::string::npos) << message;
   EXPECT_NE(message.find("undeclared_name"), std::string::npos) << "the compiler log is in the message: " << message;
   EXPECT_FALSE(rg.IsInitialized());

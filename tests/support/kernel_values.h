@@ -6,6 +6,7 @@
 
 #include "shared/rg_compat.h"
 
+#include <cstring>
 #include <sstream>
 #include <string>
 
@@ -13,6 +14,9 @@ namespace rg::test {
 
 /// A Vec3 as the kernel headers' vector type.
 inline rg_float3 F3(Vec3 v) { return rg_make_float3(v.x, v.y, v.z); }
+
+/// True when a and b are the same float to the bit (NaNs and signed zeros included).
+inline bool SameBits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 /// "(x, y, z)" with every float digit that matters, for failure messages.
 inline std::string Str(rg_float3 v) {

@@ -15,6 +15,16 @@ std::string BundledScene(const std::string& relative) {
   return (std::filesystem::path(SourceDir()) / "scenes" / relative).string();
 }
 
+ScopedEnv::ScopedEnv(const char* name, const std::string& value) : m_name(name) {
+  if (const char* old = std::getenv(name)) m_old = old;
+  setenv(name, value.c_str(), 1);
+}
+
+ScopedEnv::~ScopedEnv() {
+  if (m_old) setenv(m_name, m_old->c_str(), 1);
+  else unsetenv(m_name);
+}
+
 std::string ConsolePath() {
   const char* path = std::getenv("RG_TEST_CONSOLE");
   if (path && *path) return path;
