@@ -647,10 +647,12 @@ Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, c
     }
     frame.rgba.resize(pixels * 4);
     d.Read(accumMem, pixels * 16, frame.rgba.data());
-    for (uint32_t y = 0; y < h && !uniform; ++y) {
-      float inv = rowSamples[y] ? 1.0f / static_cast<float>(rowSamples[y]) : 0.0f;
-      float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
-      for (size_t i = 0; i < static_cast<size_t>(w) * 4; ++i) row[i] *= inv;
+    if (!uniform) {  // a cancelled render: each row by the samples it received
+      for (uint32_t y = 0; y < h; ++y) {
+        float inv = rowSamples[y] ? 1.0f / static_cast<float>(rowSamples[y]) : 0.0f;
+        float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
+        for (size_t i = 0; i < static_cast<size_t>(w) * 4; ++i) row[i] *= inv;
+      }
     }
     stats.readbackMs = MsSince(readStart);
     frame.complete = !cancelled;
