@@ -20,11 +20,12 @@ RgSceneView Views(const SceneSnapshot& s) {
   v.bottom = s.bottomNodes.data();
   v.top2 = s.topPairs.data();
   v.bottom2 = s.bottomPairs.data();
+  v.bottom4 = s.bottomQuads.data();
   v.tris = s.triangles.data();
   v.meshes = s.meshes.data();
   v.instances = s.instances.data();
-  v.top_count = static_cast<rg_uint>(s.mode == BvhMode::Ordered ? s.topPairs.size() : s.topNodes.size());
-  v.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : (s.mode == BvhMode::Ordered ? RG_BVH_ORDERED : RG_BVH_SAH);
+  v.top_count = s.TopCount();
+  v.mode = s.KernelMode();
   v.top_cond = s.topCond;
   v.top_extent = s.topExtent;
   return v;
@@ -143,7 +144,7 @@ void CheckTracing(const Scene& scene, std::span<const RgRay> extraRays) {
   rays.insert(rays.end(), extraRays.begin(), extraRays.end());
   const uint64_t triangleCount = scene.Triangles().size();
   std::vector<RgHit> first;
-  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered}) {
+  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered, BvhMode::Wide}) {
     SnapshotBuilder builder;
     SceneSnapshot snapshot;
     try {

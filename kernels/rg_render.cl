@@ -16,6 +16,7 @@
   scene.bottom = bottom;                                                                               \
   scene.top2 = (__global const RgBvhPair *)top; /* ordered mode: the same buffers hold pairs */       \
   scene.bottom2 = (__global const RgBvhPair *)bottom;                                                  \
+  scene.bottom4 = (__global const RgBvhQuad *)bottom; /* wide mode */                                  \
   scene.tris = tris;                                                                                   \
   scene.meshes = meshes;                                                                               \
   scene.instances = instances;                                                                         \

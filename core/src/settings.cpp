@@ -13,15 +13,24 @@ const char* BvhModeName(BvhMode mode) {
     case BvhMode::Paper: return "paper";
     case BvhMode::Sah: return "sah";
     case BvhMode::Ordered: return "ordered";
+    case BvhMode::Wide: return "wide";
   }
   return "sah";
 }
 
 BvhMode ParseBvhMode(const std::string& name) {
-  if (name == "paper") return BvhMode::Paper;
-  if (name == "sah") return BvhMode::Sah;
-  if (name == "ordered") return BvhMode::Ordered;
-  throw Error(fmt::format("unknown BVH mode '{}' (expected paper, sah or ordered)", name));
+  for (BvhMode mode : kBvhModes)
+    if (name == BvhModeName(mode)) return mode;
+  throw Error(fmt::format("unknown BVH mode '{}' (expected {})", name, BvhModeList()));
+}
+
+std::string BvhModeList(const char* separator) {
+  std::string out;
+  for (BvhMode mode : kBvhModes) {
+    if (!out.empty()) out += separator;
+    out += BvhModeName(mode);
+  }
+  return out;
 }
 
 void ValidateSettings(const RenderSettings& s) {

@@ -55,7 +55,7 @@ void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
   cmd->add_option("--device", o.device,
                   "INDEX | NAME substring | gpu | cpu (default: first GPU, else CPU); several: all, or a comma "
                   "list (0,2 | gpu,cpu); DEVICE/N splits a CPU device into N sub-devices");
-  cmd->add_option("--bvh", o.bvh, "paper | sah | ordered")->capture_default_str();
+  cmd->add_option("--bvh", o.bvh, BvhModeList(" | "))->capture_default_str();
   cmd->add_option("--max-depth", o.maxDepth, "reflection/refraction depth (0..8)")->capture_default_str();
   cmd->add_flag("-v,--verbose", o.verbose, "log progress details to stderr");
 }
@@ -190,7 +190,7 @@ int RunInfo(const std::string& path, const std::string& bvh) {
   else
     fmt::print("bounds: empty\n");
   std::vector<BvhMode> modes;
-  if (bvh.empty()) modes = {BvhMode::Paper, BvhMode::Sah, BvhMode::Ordered};
+  if (bvh.empty()) modes.assign(std::begin(kBvhModes), std::end(kBvhModes));
   else modes = {ParseBvhMode(bvh)};
   for (BvhMode m : modes) {
     SceneSnapshot snap = sm.Snapshot(m);
@@ -328,7 +328,7 @@ int main(int argc, char** argv) {
   std::string infoBvh;
   CLI::App* info = app.add_subcommand("info", "scene statistics and BVH figures");
   info->add_option("scene", o.scene, "OBJ file")->required();
-  info->add_option("--bvh", infoBvh, "paper | sah | ordered (default: all)");
+  info->add_option("--bvh", infoBvh, BvhModeList(" | ") + " (default: all)");
 
   CLI::App* bench = app.add_subcommand("bench", "time renders and print one JSON object");
   bench->add_option("scene", o.scene, "OBJ file")->required();

@@ -309,7 +309,12 @@ PYBIND11_MODULE(_rendergirl, m) {
         return out;
       },
       "Every OpenCL device as a dict (index, platform, name, type, compute_units, ...); empty without OpenCL.");
-  m.def("bvh_modes", [] { return std::vector<std::string>{"paper", "sah", "ordered"}; },
+  m.def("bvh_modes",
+        [] {
+          std::vector<std::string> names;
+          for (BvhMode mode : kBvhModes) names.push_back(BvhModeName(mode));
+          return names;
+        },
         "Names accepted by RenderSettings.bvh.");
 
   py::class_<Material>(m, "Material", "A material in MTL terms (see rg::Material).")

@@ -62,7 +62,7 @@ Opens the RenderGirl window. Options run in the order given, each as the
 matching control of the window would (a scripted session):
   --open PATH             open an OBJ (also a bare argument)
   --width W --height H    image size        --spp N        samples per pixel
-  --max-depth N           bounce depth      --bvh paper|sah|ordered
+  --max-depth N           bounce depth      --bvh paper|sah|ordered|wide
   --device INDEX|NAME|gpu|cpu|all   (or a list: 0,1 | gpu,cpu)
   --camera-pos X,Y,Z --camera-target X,Y,Z --camera-up X,Y,Z --fov DEGREES
   --frame                 frame the scene (the "Frame scene" button)

@@ -41,7 +41,7 @@ namespace {
 
 constexpr int kPreviewMaxSide = 256;
 constexpr int kGaugeRange = 1000;
-const char* const kBvhNames[] = {"sah", "ordered", "paper"};
+const char* const kBvhNames[] = {"sah", "ordered", "wide", "paper"};
 const char* const kSaveWildcard =
     "PNG image (*.png)|*.png|JPEG image (*.jpg)|*.jpg;*.jpeg|BMP image (*.bmp)|*.bmp|OpenEXR, linear float "
     "(*.exr)|*.exr";
@@ -878,7 +878,7 @@ void MainFrame::ApplyStep(const ScriptStep& step) {
     RequestPreview();
   } else if (o == "bvh") {
     const int index = m_bvh->FindString(FromUtf8(v));
-    if (index == wxNOT_FOUND) throw Error(fmt::format("--bvh: unknown mode '{}' (expected paper, sah or ordered)", v));
+    if (index == wxNOT_FOUND) throw Error(fmt::format("--bvh: unknown mode '{}' (expected {})", v, BvhModeList()));
     m_bvh->SetSelection(index);
     RequestPreview();
   } else if (o == "device") {

@@ -16,6 +16,20 @@
 #define RG_GLOBAL __global
 #define RG_CONSTANT __constant
 #define RG_INLINE inline
+/* The walks and their tests (RG_HOT), and the one function the shading code
+ * calls them through (RG_ENTRY). With RG_FORCE_INLINE (set for CPU devices) the
+ * walks are always inlined, into the trace kernels and into that function,
+ * which is never inlined itself: PoCL's compiler otherwise keeps the tests as
+ * calls that pass the ray and the hit through memory, and inlining the walks
+ * into each of the shading kernel's trace calls would take a 17 s compile
+ * instead of 3 s. */
+#ifdef RG_FORCE_INLINE
+#define RG_HOT inline __attribute__((always_inline))
+#define RG_ENTRY __attribute__((noinline))
+#else
+#define RG_HOT inline
+#define RG_ENTRY inline
+#endif
 #define RG_KERNEL __kernel
 
 typedef uint rg_uint;
@@ -41,6 +55,17 @@ inline float rg_length(float3 a) { return sqrt(rg_dot(a, a)); }
 #define rg_fabs(x) fabs(x)
 #define rg_fmin(a, b) fmin((a), (b))
 #define rg_fmax(a, b) fmax((a), (b))
+/* Minimum and maximum for the slab tests, scalar or vector, whose operands are
+ * never NaN (rg_intersect_box_enter). fmin's NaN rule costs CPUs a compare and
+ * a blend per call; with RG_FAST_MINMAX (set for CPU devices) they compile to
+ * one min/max instruction, which is the same answer without NaNs. */
+#ifdef RG_FAST_MINMAX
+#define rg_slab_min(a, b) select((b), (a), isless((a), (b)))
+#define rg_slab_max(a, b) select((b), (a), isgreater((a), (b)))
+#else
+#define rg_slab_min(a, b) fmin((a), (b))
+#define rg_slab_max(a, b) fmax((a), (b))
+#endif
 #define rg_copysign(a, b) copysign((a), (b))
 #define rg_isfinite(x) isfinite(x)
 #define RG_INFINITY INFINITY
@@ -57,6 +82,8 @@ inline float rg_length(float3 a) { return sqrt(rg_dot(a, a)); }
 #define RG_GLOBAL
 #define RG_CONSTANT
 #define RG_INLINE inline
+#define RG_HOT inline
+#define RG_ENTRY inline
 #define RG_KERNEL
 
 typedef uint32_t rg_uint;
@@ -97,6 +124,10 @@ inline float rg_pow(float x, float y) { return std::pow(x, y); }
 inline float rg_fabs(float x) { return std::fabs(x); }
 inline float rg_fmin(float a, float b) { return std::fmin(a, b); }
 inline float rg_fmax(float a, float b) { return std::fmax(a, b); }
+inline float rg_slab_min(float a, float b) { return std::fmin(a, b); }
+inline float rg_slab_max(float a, float b) { return std::fmax(a, b); }
+inline rg_float3 rg_slab_min(rg_float3 a, rg_float3 b) { return rg_min3(a, b); }
+inline rg_float3 rg_slab_max(rg_float3 a, rg_float3 b) { return rg_max3(a, b); }
 inline float rg_copysign(float a, float b) { return std::copysign(a, b); }
 inline int rg_isfinite(float x) { return std::isfinite(x) ? 1 : 0; }
 #define RG_INFINITY INFINITY

@@ -29,7 +29,7 @@ typedef struct RgRayPre {
 
 RG_INLINE float rg_safe_inverse(float d) { return rg_fabs(d) < RG_TINY_DIRECTION ? 0.0f : 1.0f / d; }
 
-RG_INLINE RgRayPre rg_ray_prepare(rg_float3 org, rg_float3 dir) {
+RG_HOT RgRayPre rg_ray_prepare(rg_float3 org, rg_float3 dir) {
   RgRayPre r;
   r.org = org;
   r.dir = dir;
@@ -57,7 +57,7 @@ RG_INLINE RgRayPre rg_ray_prepare(rg_float3 org, rg_float3 dir) {
 
 /* One slab for an axis the ray does not move along: all of t when the origin
  * lies in the closed slab (on a face plane included), none of it otherwise. */
-RG_INLINE void rg_static_slab(float lo, float hi, float o, float* tn, float* tf) {
+RG_HOT void rg_static_slab(float lo, float hi, float o, float* tn, float* tf) {
   int inside = lo <= o && o <= hi;
   *tn = inside ? -RG_INFINITY : RG_INFINITY;
   *tf = inside ? RG_INFINITY : -RG_INFINITY;
@@ -65,35 +65,35 @@ RG_INLINE void rg_static_slab(float lo, float hi, float o, float* tn, float* tf)
 
 /* Slab test against [lo, hi]: 1 when the ray segment [tmin, tmax] meets the
  * box, with the entry distance in *t_enter (for ordering children). */
-RG_INLINE int rg_intersect_box_enter(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax,
+RG_HOT int rg_intersect_box_enter(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax,
                                      float* t_enter) {
   rg_float3 t0 = (lo - r->org) * r->inv_dir;
   rg_float3 t1 = (hi - r->org) * r->inv_dir;
-  rg_float3 tn = rg_min3(t0, t1);
-  rg_float3 tf = rg_max3(t0, t1);
+  rg_float3 tn = rg_slab_min(t0, t1);
+  rg_float3 tf = rg_slab_max(t0, t1);
   if (r->zero_mask) { /* rare: rays exactly along an axis or a coordinate plane */
     float n, f;
     if (r->zero_mask & 1) { rg_static_slab(lo.x, hi.x, r->org.x, &n, &f); tn.x = n; tf.x = f; }
     if (r->zero_mask & 2) { rg_static_slab(lo.y, hi.y, r->org.y, &n, &f); tn.y = n; tf.y = f; }
     if (r->zero_mask & 4) { rg_static_slab(lo.z, hi.z, r->org.z, &n, &f); tn.z = n; tf.z = f; }
   }
-  float t_near = rg_fmax(rg_fmax(tn.x, tn.y), rg_fmax(tn.z, tmin));
+  float t_near = rg_slab_max(rg_slab_max(tn.x, tn.y), rg_slab_max(tn.z, tmin));
   /* tmax is enlarged too: the triangle test may round a hit just below tmax
    * whose box entry rounds just above it. */
-  float t_far = rg_fmin(rg_fmin(rg_fmin(tf.x, tf.y), tf.z), tmax) * RG_SLAB_SCALE;
+  float t_far = rg_slab_min(rg_slab_min(rg_slab_min(tf.x, tf.y), tf.z), tmax) * RG_SLAB_SCALE;
   *t_enter = t_near;
   return t_near <= t_far ? 1 : 0;
 }
 
 /* Slab test against [lo, hi]; returns 1 when the ray segment [tmin, tmax] meets the box. */
-RG_INLINE int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax) {
+RG_HOT int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax) {
   float t_enter;
   return rg_intersect_box_enter(r, lo, hi, tmin, tmax, &t_enter);
 }
 
 /* Watertight triangle test. On a hit with t in (tmin, tmax) writes t and the
  * barycentrics of b (u) and c (v), and returns 1. Both sides of a triangle hit. */
-RG_INLINE int rg_intersect_triangle(const RgRayPre* r, rg_float3 a, rg_float3 b, rg_float3 c, float tmin,
+RG_HOT int rg_intersect_triangle(const RgRayPre* r, rg_float3 a, rg_float3 b, rg_float3 c, float tmin,
                                     float tmax, float* t_out, float* u_out, float* v_out) {
   rg_float3 A = a - r->org;
   rg_float3 B = b - r->org;

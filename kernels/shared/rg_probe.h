@@ -6,7 +6,7 @@
 
 #include "rg_types.h"
 
-#define RG_LAYOUT_PROBE_SIZE 28
+#define RG_LAYOUT_PROBE_SIZE 31
 #define RG_OFFSET_IN(var, field) ((rg_uint)((char*)&(var).field - (char*)&(var)))
 
 RG_INLINE void rg_layout_probe(RG_GLOBAL rg_uint* out) {
@@ -22,6 +22,7 @@ RG_INLINE void rg_layout_probe(RG_GLOBAL rg_uint* out) {
   RgHit hit;
   RgRenderParams params;
   RgBvhPair pair;
+  RgBvhQuad quad;
   out[0] = (rg_uint)sizeof(RgBvhNode);
   out[1] = RG_OFFSET_IN(node, escape);
   out[2] = RG_OFFSET_IN(node, payload);
@@ -50,6 +51,9 @@ RG_INLINE void rg_layout_probe(RG_GLOBAL rg_uint* out) {
   out[25] = (rg_uint)sizeof(RgBvhPair);
   out[26] = RG_OFFSET_IN(pair, r_lo_x);
   out[27] = RG_OFFSET_IN(pair, right_count);
+  out[28] = (rg_uint)sizeof(RgBvhQuad);
+  out[29] = RG_OFFSET_IN(quad, hi_x);
+  out[30] = RG_OFFSET_IN(quad, count);
 }
 
 #endif /* RG_PROBE_H */

@@ -3,6 +3,10 @@
  *  paper: top level over instances (median split), every triangle of a hit
  *         leaf's mesh tested, as in the 2016 RenderGirl paper;
  *  sah:   SAH top level over instances, then the instance's SAH bottom level.
+ * and walks with a short stack, nearest child first:
+ *  ordered: the sah trees as two-child nodes (RgBvhPair);
+ *  wide:    the same bottom levels as four-child nodes (RgBvhQuad), whose
+ *           boxes are tested in one four-lane step.
  * Hits at equal t are ordered by triangle id, then instance, so the answer
  * does not depend on the order in which a mode happens to visit them. */
 #ifndef RG_TRAVERSE_H
@@ -24,6 +28,7 @@ typedef struct RgSceneView {
   RG_GLOBAL const RgBvhNode* bottom;
   RG_GLOBAL const RgBvhPair* top2; /* ordered */
   RG_GLOBAL const RgBvhPair* bottom2;
+  RG_GLOBAL const RgBvhQuad* bottom4; /* wide */
   RG_GLOBAL const RgTriangle* tris;
   RG_GLOBAL const RgMesh* meshes;
   RG_GLOBAL const RgInstance* instances;
@@ -49,13 +54,13 @@ typedef struct RgSceneView {
  * 0 when every instance is the identity: object rays are the world ray. */
 #define RG_TOP_PAD_EPS (32.0f * 5.9604645e-8f)
 
-RG_INLINE float rg_top_pad(const RgSceneView* s, rg_float3 org) {
+RG_HOT float rg_top_pad(const RgSceneView* s, rg_float3 org) {
   if (s->top_cond == 0.0f) return 0.0f;
   float o = rg_fmax(rg_fmax(rg_fabs(org.x), rg_fabs(org.y)), rg_fabs(org.z));
   return RG_TOP_PAD_EPS * s->top_cond * (2.0f * o + s->top_extent);
 }
 
-RG_INLINE RgHit rg_miss(void) {
+RG_HOT RgHit rg_miss(void) {
   RgHit h;
   h.t = RG_INFINITY;
   h.u = 0.0f;
@@ -68,12 +73,12 @@ RG_INLINE RgHit rg_miss(void) {
   return h;
 }
 
-RG_INLINE rg_float3 rg_xform_point(RG_GLOBAL const float* m, rg_float3 p) {
+RG_HOT rg_float3 rg_xform_point(RG_GLOBAL const float* m, rg_float3 p) {
   return rg_make_float3(m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
                         m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]);
 }
 
-RG_INLINE rg_float3 rg_xform_vector(RG_GLOBAL const float* m, rg_float3 v) {
+RG_HOT rg_float3 rg_xform_vector(RG_GLOBAL const float* m, rg_float3 v) {
   return rg_make_float3(m[0] * v.x + m[1] * v.y + m[2] * v.z, m[4] * v.x + m[5] * v.y + m[6] * v.z,
                         m[8] * v.x + m[9] * v.y + m[10] * v.z);
 }
@@ -106,7 +111,7 @@ typedef struct RgNodeView {
 } RgNodeView;
 
 #if defined(__OPENCL_VERSION__) && defined(RG_VECTOR_LOADS)
-RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
+RG_HOT RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)n;
   float4 a = q[0], b = q[1], c = q[2], d = q[3];
   RgPairView p;
@@ -121,7 +126,7 @@ RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   return p;
 }
 
-RG_INLINE RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
+RG_HOT RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)t;
   float4 a = q[0], b = q[1], c = q[2];
   RgTriView v;
@@ -133,7 +138,7 @@ RG_INLINE RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   return v;
 }
 
-RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
+RG_HOT RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)n;
   float4 a = q[0], b = q[1];
   RgNodeView v;
@@ -144,7 +149,7 @@ RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
   return v;
 }
 #else
-RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
+RG_HOT RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   RgPairView p;
   p.l_lo = rg_make_float3(n->l_lo_x, n->l_lo_y, n->l_lo_z);
   p.left = n->left;
@@ -157,7 +162,7 @@ RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   return p;
 }
 
-RG_INLINE RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
+RG_HOT RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   RgTriView v;
   v.a = rg_make_float3(t->ax, t->ay, t->az);
   v.id = t->id;
@@ -167,7 +172,7 @@ RG_INLINE RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   return v;
 }
 
-RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
+RG_HOT RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
   RgNodeView v;
   v.lo = rg_make_float3(n->lo_x, n->lo_y, n->lo_z);
   v.escape = n->escape;
@@ -180,7 +185,7 @@ RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
 /* Tests triangles [first, first + count) of the triangle array; returns 1 when
  * any_hit found one (the caller stops), else 0. Updates *hit on a better hit.
  * In a merged bottom level each triangle names its own instance. */
-RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
+RG_HOT int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
                                 rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint i = first; i < first + count; ++i) {
     RgTriView tri = rg_load_triangle(s->tris + i);
@@ -217,12 +222,12 @@ RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint
 
 /* A stacked subtree is still worth entering: its box was entered no later
  * than the best hit (with the slab test's margin, so ties are kept). */
-RG_INLINE int rg_still_open(float t_enter, float best) { return t_enter <= best * RG_SLAB_SCALE || best == RG_INFINITY; }
+RG_HOT int rg_still_open(float t_enter, float best) { return t_enter <= best * RG_SLAB_SCALE || best == RG_INFINITY; }
 
 /* One step of an ordered walk after a node's two boxes were tested (leaf hits
  * already handled and cleared): enter the nearer hit child and push the other,
  * or pop the nearest stacked subtree still open. Returns 0 when the walk is done. */
-RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, float tr, float best, int* stack_node,
+RG_HOT int rg_ordered_next(int left, int right, int hl, int hr, float tl, float tr, float best, int* stack_node,
                               float* stack_t, int* sp, int* cur) {
   if (hl && hr) {
     int near_first = tl <= tr;
@@ -249,7 +254,7 @@ RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, flo
 /* Ordered walk of one instance's bottom level: both children's boxes from one
  * node, leaves tested at once, the nearer inner child entered first and the
  * other pushed with its entry distance. Returns 1 when any_hit found a hit. */
-RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance,
+RG_HOT int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance,
                                       int merged, float tmin, int any_hit, RgHit* hit) {
   if (mesh.node_count == 0u) return 0;
   RG_GLOBAL const RgBvhPair* nodes = s->bottom2 + mesh.node_offset;
@@ -279,7 +284,120 @@ RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, R
   }
 }
 
-RG_INLINE int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir, const RgRayPre* world,
+/* The four boxes of a wide node against the ray: bit k of the result is set
+ * when child k is present and its box meets [tmin, tmax]; t_enter[k] is its
+ * entry distance. Each lane computes exactly what rg_intersect_box_enter does
+ * for that box (the same operations in the same order), so the wide walk culls
+ * as the two-child one does. On the device the lanes are one float4 each; the
+ * host runs the scalar form. */
+#ifdef __OPENCL_VERSION__
+RG_HOT int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, float tmin, float tmax,
+                            float4* t_enter, int4* child, uint4* count) {
+  RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)node;
+  const float4 lox = q[0], loy = q[1], loz = q[2], hix = q[3], hiy = q[4], hiz = q[5];
+  *child = as_int4(q[6]);
+  *count = as_uint4(q[7]);
+  float4 t0x = (lox - r->org.x) * r->inv_dir.x, t1x = (hix - r->org.x) * r->inv_dir.x;
+  float4 t0y = (loy - r->org.y) * r->inv_dir.y, t1y = (hiy - r->org.y) * r->inv_dir.y;
+  float4 t0z = (loz - r->org.z) * r->inv_dir.z, t1z = (hiz - r->org.z) * r->inv_dir.z;
+  float4 tnx = rg_slab_min(t0x, t1x), tfx = rg_slab_max(t0x, t1x);
+  float4 tny = rg_slab_min(t0y, t1y), tfy = rg_slab_max(t0y, t1y);
+  float4 tnz = rg_slab_min(t0z, t1z), tfz = rg_slab_max(t0z, t1z);
+  if (r->zero_mask) { /* rare: as rg_static_slab, lane by lane */
+    const float4 inf = (float4)(RG_INFINITY);
+    if (r->zero_mask & 1) {
+      int4 in = islessequal(lox, (float4)(r->org.x)) & islessequal((float4)(r->org.x), hix);
+      tnx = select(inf, -inf, in);
+      tfx = select(-inf, inf, in);
+    }
+    if (r->zero_mask & 2) {
+      int4 in = islessequal(loy, (float4)(r->org.y)) & islessequal((float4)(r->org.y), hiy);
+      tny = select(inf, -inf, in);
+      tfy = select(-inf, inf, in);
+    }
+    if (r->zero_mask & 4) {
+      int4 in = islessequal(loz, (float4)(r->org.z)) & islessequal((float4)(r->org.z), hiz);
+      tnz = select(inf, -inf, in);
+      tfz = select(-inf, inf, in);
+    }
+  }
+  float4 t_near = rg_slab_max(rg_slab_max(tnx, tny), rg_slab_max(tnz, (float4)(tmin)));
+  float4 t_far = rg_slab_min(rg_slab_min(rg_slab_min(tfx, tfy), tfz), (float4)(tmax)) * RG_SLAB_SCALE;
+  *t_enter = t_near;
+  int4 hit = islessequal(t_near, t_far) & ((*child >= 0) | (*count != (uint4)(0u)));
+  return (hit.x ? 1 : 0) | (hit.y ? 2 : 0) | (hit.z ? 4 : 0) | (hit.w ? 8 : 0);
+}
+#endif
+
+/* Ordered walk of one instance's bottom level in the wide layout: the leaves a
+ * node's boxes let in are tested at once, then the nearest inner child entered
+ * and the others pushed, farthest first. Returns 1 when any_hit found a hit. */
+RG_HOT int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance, int merged,
+                                   float tmin, int any_hit, RgHit* hit) {
+  if (mesh.node_count == 0u) return 0;
+  RG_GLOBAL const RgBvhQuad* nodes = s->bottom4 + mesh.node_offset;
+  int stack_node[RG_WIDE_STACK_SIZE];
+  float stack_t[RG_WIDE_STACK_SIZE];
+  int sp = 0;
+  int cur = 0;
+  for (;;) {
+    RG_GLOBAL const RgBvhQuad* n = nodes + cur;
+    RG_STEP(hit->pad0);
+    float te[RG_WIDE];
+    int link[RG_WIDE];
+    rg_uint cnt[RG_WIDE];
+#ifdef __OPENCL_VERSION__
+    float4 t4;
+    int4 c4;
+    uint4 n4;
+    int mask = rg_quad_enter(r, n, tmin, hit->t, &t4, &c4, &n4);
+    vstore4(t4, 0, te);
+    vstore4(c4, 0, link);
+    vstore4(n4, 0, cnt);
+#else
+    int mask = 0;
+    for (int k = 0; k < RG_WIDE; ++k) {
+      link[k] = n->child[k];
+      cnt[k] = n->count[k];
+      if (link[k] < 0 && cnt[k] == 0u) continue;
+      rg_float3 lo = rg_make_float3(n->lo_x[k], n->lo_y[k], n->lo_z[k]);
+      rg_float3 hi = rg_make_float3(n->hi_x[k], n->hi_y[k], n->hi_z[k]);
+      if (rg_intersect_box_enter(r, lo, hi, tmin, hit->t, &te[k])) mask |= 1 << k;
+    }
+#endif
+    /* Leaves first: their hits shorten the ray before inner children are ordered. */
+    for (int k = 0; k < RG_WIDE; ++k) {
+      if (!((mask >> k) & 1) || link[k] >= 0) continue;
+      if (rg_test_triangles(s, r, mesh.tri_offset + (rg_uint)(~link[k]), cnt[k], instance, merged, tmin, any_hit,
+                            hit))
+        return 1;
+    }
+    /* Inner children still open, pushed; then the pushed ones sorted nearest
+     * on top, and the nearest entered. */
+    int pushed = 0;
+    for (int k = 0; k < RG_WIDE; ++k) {
+      if (!((mask >> k) & 1) || link[k] < 0 || !rg_still_open(te[k], hit->t)) continue;
+      int j = sp + pushed;
+      while (j > sp && stack_t[j - 1] < te[k]) { /* insertion: farther ones below */
+        stack_node[j] = stack_node[j - 1];
+        stack_t[j] = stack_t[j - 1];
+        --j;
+      }
+      stack_node[j] = link[k];
+      stack_t[j] = te[k];
+      ++pushed;
+    }
+    sp += pushed;
+    for (;;) {
+      if (sp == 0) return 0;
+      --sp;
+      if (rg_still_open(stack_t[sp], hit->t)) break;
+    }
+    cur = stack_node[sp];
+  }
+}
+
+RG_HOT int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir, const RgRayPre* world,
                                  rg_uint first, rg_uint count, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint k = first; k < first + count; ++k) {
     RG_GLOBAL const RgInstance* inst = s->instances + k;
@@ -287,13 +405,17 @@ RG_INLINE int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 
     if ((inst->flags & RG_INSTANCE_IDENTITY) == 0u)
       object_ray = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
     int merged = (inst->flags & RG_INSTANCE_MERGED) != 0u;
-    if (rg_trace_bottom_ordered(s, &object_ray, s->meshes[inst->mesh], k, merged, tmin, any_hit, hit)) return 1;
+    const RgMesh mesh = s->meshes[inst->mesh];
+    if (s->mode == RG_BVH_WIDE ? rg_trace_bottom_wide(s, &object_ray, mesh, k, merged, tmin, any_hit, hit)
+                               : rg_trace_bottom_ordered(s, &object_ray, mesh, k, merged, tmin, any_hit, hit))
+      return 1;
   }
   return 0;
 }
 
-/* Ordered walk of the top level; its leaves hand the ray to bottom levels. */
-RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax,
+/* Ordered walk of the top level (two-child nodes in both the ordered and the
+ * wide mode); its leaves hand the ray to bottom levels. */
+RG_HOT RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax,
                                  int any_hit) {
   RgHit hit = rg_miss();
   hit.t = tmax;
@@ -330,12 +452,12 @@ RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 
 }
 
 /* Closest hit (any_hit = 0) or any hit in (max(tmin, 0), tmax). */
-RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
+RG_HOT RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
   /* Nothing behind the origin: the conservative margins (RG_SLAB_SCALE on the
    * far distance and on the best t) widen only non-negative distances, so a
    * negative tmin (or a NaN one) counts as 0 and every mode culls alike. */
   tmin = rg_fmax(tmin, 0.0f);
-  if (s->mode == RG_BVH_ORDERED) return rg_trace_ordered(s, org, dir, tmin, tmax, any_hit);
+  if (s->mode == RG_BVH_ORDERED || s->mode == RG_BVH_WIDE) return rg_trace_ordered(s, org, dir, tmin, tmax, any_hit);
   RgHit hit = rg_miss();
   hit.t = tmax;
   RgRayPre world = rg_ray_prepare(org, dir);
@@ -385,6 +507,11 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
   }
   if (hit.triangle == RG_INVALID_ID) hit.t = RG_INFINITY;
   return hit;
+}
+
+/* rg_trace as one function for the shading code (see RG_ENTRY). */
+RG_ENTRY RgHit rg_trace_call(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
+  return rg_trace(s, org, dir, tmin, tmax, any_hit);
 }
 
 #endif /* RG_TRAVERSE_H */

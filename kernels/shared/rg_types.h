@@ -19,10 +19,14 @@
 #define RG_BVH_PAPER 0
 #define RG_BVH_SAH 1
 #define RG_BVH_ORDERED 2
+#define RG_BVH_WIDE 3
 
 /* Entries of the ordered traversal's stack, per level; the builder bounds
  * every tree's depth below it (bvh_builder.h, kMaxSahDepth). */
 #define RG_STACK_SIZE 64
+/* The wide walk pushes up to RG_WIDE - 1 children a level. */
+#define RG_WIDE 4
+#define RG_WIDE_STACK_SIZE (3 * RG_STACK_SIZE)
 
 /* Light types. */
 #define RG_LIGHT_POINT 0
@@ -69,6 +73,17 @@ typedef struct RgBvhPair {
   float r_hi_x, r_hi_y, r_hi_z;
   rg_uint right_count;
 } RgBvhPair;
+
+/* A node of the wide layout (the `wide` mode's bottom levels): the boxes of
+ * four children side by side, one coordinate of all four per row, so a single
+ * four-lane step tests them all. Links and counts as in RgBvhPair; an absent
+ * child has count 0 and link ~0 and is never entered. 128 bytes. */
+typedef struct RgBvhQuad {
+  float lo_x[RG_WIDE], lo_y[RG_WIDE], lo_z[RG_WIDE];
+  float hi_x[RG_WIDE], hi_y[RG_WIDE], hi_z[RG_WIDE];
+  rg_int child[RG_WIDE];
+  rg_uint count[RG_WIDE];
+} RgBvhQuad;
 
 /* A triangle as intersected: the exact vertices (edges would round and break
  * watertightness) and its load-order id. Stored in bottom-level leaf order. */
@@ -190,6 +205,9 @@ static_assert(offsetof(RgBvhNode, escape) == 12 && offsetof(RgBvhNode, payload) 
 static_assert(sizeof(RgBvhPair) == 64 && offsetof(RgBvhPair, left) == 12 && offsetof(RgBvhPair, r_lo_x) == 32 &&
                   offsetof(RgBvhPair, right_count) == 60,
               "RgBvhPair layout");
+static_assert(sizeof(RgBvhQuad) == 128 && offsetof(RgBvhQuad, hi_x) == 48 && offsetof(RgBvhQuad, child) == 96 &&
+                  offsetof(RgBvhQuad, count) == 112,
+              "RgBvhQuad layout");
 static_assert(sizeof(RgTriangle) == 48 && offsetof(RgTriangle, id) == 12 && offsetof(RgTriangle, cx) == 32,
               "RgTriangle layout");
 static_assert(sizeof(RgFace) == 16 && offsetof(RgFace, material) == 12, "RgFace layout");

@@ -26,26 +26,29 @@ bool SameHit(const RgHit& a, const RgHit& b) {
          test::SameBits(a.u, b.u) && test::SameBits(a.v, b.v);
 }
 
-TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
-  RG_REQUIRE_RENDERER(shared);
+// Traces the bunny in every mode with an environment switch of the kernel
+// build off and on; the hits must be the same bits.
+void ExpectSameHitsWithSwitch(const Renderer& shared, const char* variable, const char* what) {
   Scene scene;
   LoadObj(test::BundledScene("stanford_bunny/stanford-bunny.obj"), scene);
   const Camera camera = FrameBounds(scene.WorldBounds(), 40.0f, 1.0f);
   SnapshotBuilder builder;
-  const BvhMode modes[] = {BvhMode::Sah, BvhMode::Ordered, BvhMode::Paper};
-  std::vector<RgHit> hits[2][3];
-  std::vector<RgRay> rays[3];
-  for (int m = 0; m < 3; ++m)  // paper mode tests every triangle a ray's object box admits: fewer rays
-    rays[m] = PixelCentreRays(camera, modes[m] == BvhMode::Paper ? 24 : 96, modes[m] == BvhMode::Paper ? 24 : 96);
-  for (int vector = 0; vector < 2; ++vector) {
-    test::ScopedEnv env("RENDERGIRL_VECTOR_LOADS", vector ? "1" : "0");
+  constexpr size_t kModes = std::size(kBvhModes);
+  std::vector<RgHit> hits[2][kModes];
+  std::vector<RgRay> rays[kModes];
+  for (size_t m = 0; m < kModes; ++m) {  // paper mode tests every triangle a ray's object box admits: fewer rays
+    const uint32_t side = kBvhModes[m] == BvhMode::Paper ? 24 : 96;
+    rays[m] = PixelCentreRays(camera, side, side);
+  }
+  for (int on = 0; on < 2; ++on) {
+    test::ScopedEnv env(variable, on ? "1" : "0");
     Renderer r;
-    r.Open(shared->Device().name);
-    for (int m = 0; m < 3; ++m) hits[vector][m] = r.Trace(builder.Build(scene, modes[m]), rays[m]);
+    r.Open(shared.Device().name);
+    for (size_t m = 0; m < kModes; ++m) hits[on][m] = r.Trace(builder.Build(scene, kBvhModes[m]), rays[m]);
     r.Shutdown();
   }
-  for (int m = 0; m < 3; ++m) {
-    SCOPED_TRACE(BvhModeName(modes[m]));
+  for (size_t m = 0; m < kModes; ++m) {
+    SCOPED_TRACE(BvhModeName(kBvhModes[m]));
     ASSERT_EQ(hits[0][m].size(), hits[1][m].size());
     size_t differ = 0, hit = 0;
     for (size_t i = 0; i < rays[m].size(); ++i) {
@@ -53,8 +56,20 @@ TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
       hit += hits[0][m][i].triangle != RG_INVALID_ID;
     }
     EXPECT_GT(hit, rays[m].size() / 8) << "the camera must see the bunny";
-    EXPECT_EQ(differ, 0u) << "16-byte loads and field reads traced different hits";
+    EXPECT_EQ(differ, 0u) << what;
   }
+}
+
+TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
+  RG_REQUIRE_RENDERER(shared);
+  ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_VECTOR_LOADS", "16-byte loads and field reads traced different hits");
+}
+
+TEST(DeviceCpuTuning, SameHitsInlinedAndWithPlainMinMax) {
+  // RG_FORCE_INLINE and RG_FAST_MINMAX apply to CPU devices only; elsewhere
+  // both runs build the same program, and must agree all the more.
+  RG_REQUIRE_RENDERER(shared);
+  ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_CPU_TUNING", "the CPU tuning changed hits");
 }
 
 TEST(DeviceFrameReuse, RenderingIntoAFrameGivesTheSameBitsAndKeepsItsBuffers) {

@@ -113,6 +113,7 @@ struct View {
   uint32_t paperStride = 1;
   std::vector<RgHit> devicePaper, cpuPaper, deviceSahOfPaperRays;
   std::vector<RgHit> deviceOrdered, cpuOrdered, deviceOrderedAny;
+  std::vector<RgHit> deviceWide, cpuWide, deviceWideAny;
 };
 
 struct SceneHits {
@@ -141,6 +142,7 @@ const SceneHits& Hits(const SceneCase& c, Renderer& renderer) {
   const SceneSnapshot sah = builder.Build(scene, BvhMode::Sah);
   const SceneSnapshot paper = builder.Build(scene, BvhMode::Paper);
   const SceneSnapshot ordered = builder.Build(scene, BvhMode::Ordered);
+  const SceneSnapshot wide = builder.Build(scene, BvhMode::Wide);
   const EmbreeReference embree(scene);
 
   const Bounds bounds = scene.WorldBounds();
@@ -161,6 +163,9 @@ const SceneHits& Hits(const SceneCase& c, Renderer& renderer) {
     v.deviceOrdered = renderer.Trace(ordered, v.rays);
     v.deviceOrderedAny = renderer.Trace(ordered, v.rays, true);
     v.cpuOrdered = CpuTrace(ordered, v.rays);
+    v.deviceWide = renderer.Trace(wide, v.rays);
+    v.deviceWideAny = renderer.Trace(wide, v.rays, true);
+    v.cpuWide = CpuTrace(wide, v.rays);
     v.embree = embree.Intersect(v.rays);
     v.embreeOccluded = embree.Occluded(v.rays);
     v.paperStride = static_cast<uint32_t>(
@@ -243,7 +248,7 @@ TEST_P(DeviceHits, EqualTheCpuReferenceBitForBit) {
     SCOPED_TRACE(std::string(c.name) + ", " + v.name + " camera");
     for (auto [device, cpu, mode] :
          {std::tuple{&v.deviceSah, &v.cpuSah, "sah"}, std::tuple{&v.devicePaper, &v.cpuPaper, "paper"},
-          std::tuple{&v.deviceOrdered, &v.cpuOrdered, "ordered"}}) {
+          std::tuple{&v.deviceOrdered, &v.cpuOrdered, "ordered"}, std::tuple{&v.deviceWide, &v.cpuWide, "wide"}}) {
       ASSERT_EQ(device->size(), cpu->size());
       uint64_t differ = 0;
       std::string first;
@@ -290,29 +295,32 @@ TEST_P(DeviceHits, PaperAndSahModesNameTheSameTriangles) {
   }
 }
 
-TEST_P(DeviceHits, OrderedAndSahModesGiveTheSameHits) {
-  // The ordered mode walks the same bottom-level trees (merged or not) in
-  // another order: the same triangle, instance and t bits for every ray, and
-  // the same any-hit answers.
+TEST_P(DeviceHits, OrderedAndWideModesGiveTheSameHitsAsSah) {
+  // The ordered and wide modes walk the same bottom-level trees (merged or
+  // not), as two- and four-child nodes, in another order: the same triangle,
+  // instance and t bits for every ray, and the same any-hit answers.
   std::string skip;
   const SceneHits* h = Get(&skip);
   if (!h) GTEST_SKIP() << skip;
   const SceneCase& c = GetParam();
   for (const View& v : h->views) {
     SCOPED_TRACE(std::string(c.name) + ", " + v.name + " camera");
-    uint64_t differ = 0, anyDiffer = 0;
-    std::ostringstream examples;
-    for (size_t i = 0; i < v.rays.size(); ++i) {
-      const RgHit& o = v.deviceOrdered[i];
-      const RgHit& s = v.deviceSah[i];
-      if ((v.deviceOrderedAny[i].triangle == RG_INVALID_ID) != (v.deviceAny[i].triangle == RG_INVALID_ID)) ++anyDiffer;
-      if (o.triangle == s.triangle && o.instance == s.instance && SameBits(o.t, s.t)) continue;
-      if (differ++ < 8) examples << "\n  ray " << i << ": ordered " << Describe(o) << " sah " << Describe(s);
+    for (auto [closest, any, mode] : {std::tuple{&v.deviceOrdered, &v.deviceOrderedAny, "ordered"},
+                                      std::tuple{&v.deviceWide, &v.deviceWideAny, "wide"}}) {
+      uint64_t differ = 0, anyDiffer = 0;
+      std::ostringstream examples;
+      for (size_t i = 0; i < v.rays.size(); ++i) {
+        const RgHit& o = (*closest)[i];
+        const RgHit& s = v.deviceSah[i];
+        if (((*any)[i].triangle == RG_INVALID_ID) != (v.deviceAny[i].triangle == RG_INVALID_ID)) ++anyDiffer;
+        if (o.triangle == s.triangle && o.instance == s.instance && SameBits(o.t, s.t)) continue;
+        if (differ++ < 8) examples << "\n  ray " << i << ": " << mode << " " << Describe(o) << " sah " << Describe(s);
+      }
+      std::cout << "[ hits     ] " << c.name << " (" << v.name << "): " << mode << " vs sah differ on " << differ
+                << ", any-hit on " << anyDiffer << "\n";
+      EXPECT_EQ(differ, 0u) << mode << examples.str();
+      EXPECT_EQ(anyDiffer, 0u) << mode;
     }
-    std::cout << "[ hits     ] " << c.name << " (" << v.name << "): ordered vs sah differ on " << differ
-              << ", any-hit on " << anyDiffer << "\n";
-    EXPECT_EQ(differ, 0u) << examples.str();
-    EXPECT_EQ(anyDiffer, 0u);
   }
 }
 

@@ -77,7 +77,7 @@ TEST_P(DeviceRender, MatchesTheCpuReference) {
   LitScene lit;
   ASSERT_NO_FATAL_FAILURE(Load(GetParam(), aspect, lit));
   SnapshotBuilder builder;
-  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered})
+  for (BvhMode mode : kBvhModes)
     for (uint32_t spp : {1u, 4u}) {
       SCOPED_TRACE(std::string(GetParam()) + ", " + BvhModeName(mode) + ", spp " + std::to_string(spp));
       const SceneSnapshot snap = builder.Build(lit.scene, mode);
@@ -138,7 +138,7 @@ TEST(DeviceRenderEdges, EmptySceneIsTheWorldColourEverywhere) {
   Scene scene;
   scene.SetWorldColor({0.25f, 0.5f, 0.125f});
   SnapshotBuilder builder;
-  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered}) {
+  for (BvhMode mode : kBvhModes) {
     const SceneSnapshot snap = builder.Build(scene, mode);
     RenderSettings s;
     s.width = 17;

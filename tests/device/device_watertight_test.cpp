@@ -139,6 +139,7 @@ void ExpectNoEscapes(const char* name, const Scene& scene, const std::vector<RgR
   const SceneSnapshot sah = builder.Build(scene, BvhMode::Sah);
   const SceneSnapshot paper = builder.Build(scene, BvhMode::Paper);
   const SceneSnapshot ordered = builder.Build(scene, BvhMode::Ordered);
+  const SceneSnapshot wide = builder.Build(scene, BvhMode::Wide);
   std::vector<RgRay> paperRays;
   for (size_t i = 0; i < rays.size(); i += paperStride) paperRays.push_back(rays[i]);
   const EmbreeReference embree(scene);
@@ -148,18 +149,21 @@ void ExpectNoEscapes(const char* name, const Scene& scene, const std::vector<RgR
   const Escapes deviceAny = CountEscapes(rays, renderer->Trace(sah, rays, true));
   const Escapes cpu = CountEscapes(rays, CpuTrace(sah, rays));
   const Escapes deviceOrdered = CountEscapes(rays, renderer->Trace(ordered, rays));
+  const Escapes deviceWide = CountEscapes(rays, renderer->Trace(wide, rays));
   const Escapes reference = CountEscapes(rays, embree.Intersect(rays));
   // Embree's count is only printed: its robust Pluecker test is known to leak
   // rays aimed exactly at vertices (RenderKit/embree issues 174, 181 and 381),
   // which is exactly what these rays do.
   std::cout << "[ escapes  ] " << name << ": " << rays.size() << " rays; device sah " << device.count
             << ", device paper " << devicePaper.count << " (of " << paperRays.size() << "), device any-hit "
-            << deviceAny.count << ", device ordered " << deviceOrdered.count << ", cpu sah " << cpu.count << ", embree " << reference.count << "\n";
+            << deviceAny.count << ", device ordered " << deviceOrdered.count
+            << ", device wide " << deviceWide.count << ", cpu sah " << cpu.count << ", embree " << reference.count << "\n";
   EXPECT_EQ(device.count, 0u) << "device, sah: first " << device.first;
   EXPECT_EQ(devicePaper.count, 0u) << "device, paper: first " << devicePaper.first;
   EXPECT_EQ(deviceAny.count, 0u) << "device, any hit: first " << deviceAny.first;
   EXPECT_EQ(cpu.count, 0u) << "cpu, sah: first " << cpu.first;
   EXPECT_EQ(deviceOrdered.count, 0u) << "device, ordered: first " << deviceOrdered.first;
+  EXPECT_EQ(deviceWide.count, 0u) << "device, wide: first " << deviceWide.first;
 }
 
 TEST(DeviceWatertight, NoRayEscapesTheIcosphere) {

@@ -191,7 +191,7 @@ TEST(RenderReference, EveryModeRendersTheSameImage) {
     Scene a;
     LoadObj(test::BundledScene(c.obj), a);
     const Frame sah = RenderCase(*renderer, a, c, BvhMode::Sah);
-    for (BvhMode mode : {BvhMode::Paper, BvhMode::Ordered}) {
+    for (BvhMode mode : {BvhMode::Paper, BvhMode::Ordered, BvhMode::Wide}) {
       Scene b;
       LoadObj(test::BundledScene(c.obj), b);
       const Frame other = RenderCase(*renderer, b, c, mode);

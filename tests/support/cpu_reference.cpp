@@ -9,11 +9,12 @@ HostViews MakeViews(const SceneSnapshot& s) {
   v.scene.bottom = s.bottomNodes.data();
   v.scene.top2 = s.topPairs.data();
   v.scene.bottom2 = s.bottomPairs.data();
+  v.scene.bottom4 = s.bottomQuads.data();
   v.scene.tris = s.triangles.data();
   v.scene.meshes = s.meshes.data();
   v.scene.instances = s.instances.data();
-  v.scene.top_count = static_cast<rg_uint>(s.mode == BvhMode::Ordered ? s.topPairs.size() : s.topNodes.size());
-  v.scene.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : (s.mode == BvhMode::Ordered ? RG_BVH_ORDERED : RG_BVH_SAH);
+  v.scene.top_count = s.TopCount();
+  v.scene.mode = s.KernelMode();
   v.scene.top_cond = s.topCond;
   v.scene.top_extent = s.topExtent;
   v.shade.faces = s.faces.data();

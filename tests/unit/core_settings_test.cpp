@@ -36,7 +36,11 @@ TEST(RenderSettings, BvhModeNamesRoundTrip) {
   EXPECT_EQ(ParseBvhMode("paper"), BvhMode::Paper);
   EXPECT_EQ(ParseBvhMode("sah"), BvhMode::Sah);
   EXPECT_STREQ(BvhModeName(BvhMode::Paper), "paper");
-  EXPECT_NE(test::ErrorMessage([] { ParseBvhMode("kd"); }).find("'kd'"), std::string::npos);
+  for (BvhMode mode : kBvhModes) EXPECT_EQ(ParseBvhMode(BvhModeName(mode)), mode);
+  EXPECT_EQ(BvhModeList(), "paper, sah, ordered, wide");
+  const std::string message = test::ErrorMessage([] { ParseBvhMode("kd"); });
+  EXPECT_NE(message.find("'kd'"), std::string::npos);
+  EXPECT_NE(message.find("(expected paper, sah, ordered, wide)"), std::string::npos) << message;
 }
 
 }  // namespace

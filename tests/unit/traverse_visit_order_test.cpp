@@ -33,11 +33,11 @@ TEST(TraverseVisitOrder, FarGrazingSliverInstancesGiveOneHitInEveryMode) {
   ray.tmin = 0.0f, ray.tmax = INFINITY;
 
   SnapshotBuilder builder;
-  RgHit hits[3];
-  const BvhMode modes[] = {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered};
-  for (int m = 0; m < 3; ++m) hits[m] = test::CpuTrace(builder.Build(scene, modes[m]), std::span(&ray, 1))[0];
+  RgHit hits[4];
+  const BvhMode modes[] = {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered, BvhMode::Wide};
+  for (int m = 0; m < 4; ++m) hits[m] = test::CpuTrace(builder.Build(scene, modes[m]), std::span(&ray, 1))[0];
   ASSERT_NE(hits[0].triangle, RG_INVALID_ID);
-  for (int m = 1; m < 3; ++m) {
+  for (int m = 1; m < 4; ++m) {
     SCOPED_TRACE(BvhModeName(modes[m]));
     EXPECT_EQ(hits[m].triangle, hits[0].triangle);
     EXPECT_EQ(hits[m].instance, hits[0].instance);
@@ -63,7 +63,7 @@ TEST(TraverseVisitOrder, NegativeTminCountsAsZeroInEveryMode) {
   RgRay ahead = ray;
   ahead.dz = -1.0f;
   SnapshotBuilder builder;
-  for (BvhMode mode : {BvhMode::Sah, BvhMode::Paper, BvhMode::Ordered}) {
+  for (BvhMode mode : kBvhModes) {
     SCOPED_TRACE(BvhModeName(mode));
     const SceneSnapshot snap = builder.Build(scene, mode);
     EXPECT_EQ(test::CpuTrace(snap, std::span(&ray, 1))[0].triangle, RG_INVALID_ID) << "a hit behind the origin";

@@ -14,12 +14,18 @@ enum class BvhMode {
   Sah,    ///< binned-SAH bottom level per mesh, SAH top level over instances, stackless
   Ordered,  ///< the same SAH trees as two-child nodes, walked nearest child first with a short stack;
             ///< singly used, untransformed meshes share one bottom level
+  Wide,     ///< the ordered mode's trees with four-child bottom-level nodes, four boxes tested in one step
 };
 
-/// "paper", "sah" or "ordered".
+/// Every mode, in the order front ends list them.
+inline constexpr BvhMode kBvhModes[] = {BvhMode::Paper, BvhMode::Sah, BvhMode::Ordered, BvhMode::Wide};
+
+/// "paper", "sah", "ordered" or "wide".
 const char* BvhModeName(BvhMode mode);
-/// Parses "paper" / "sah" / "ordered"; throws rg::Error naming the value otherwise.
+/// Parses a mode name; throws rg::Error naming the value (and the modes) otherwise.
 BvhMode ParseBvhMode(const std::string& name);
+/// The mode names joined by `separator` ("paper, sah, ordered, wide").
+std::string BvhModeList(const char* separator = ", ");
 
 /// AOV bits for RenderSettings::aovs.
 enum AovFlags : uint32_t {

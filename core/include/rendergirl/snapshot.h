@@ -36,9 +36,10 @@ struct BvhStats {
 struct SceneSnapshot {
   BvhMode mode = BvhMode::Sah;
   std::vector<RgBvhNode> topNodes;
-  std::vector<RgBvhNode> bottomNodes;  ///< empty in paper and ordered modes
-  std::vector<RgBvhPair> topPairs;     ///< ordered mode only
+  std::vector<RgBvhNode> bottomNodes;  ///< sah mode only
+  std::vector<RgBvhPair> topPairs;     ///< ordered and wide modes
   std::vector<RgBvhPair> bottomPairs;  ///< ordered mode only; RgMesh node ranges index these
+  std::vector<RgBvhQuad> bottomQuads;  ///< wide mode only; RgMesh node ranges index these
   std::vector<RgTriangle> triangles;   ///< grouped per mesh, in leaf order
   std::vector<RgMesh> meshes;
   std::vector<RgInstance> instances;
@@ -61,6 +62,14 @@ struct SceneSnapshot {
   uint64_t SceneBytes() const;
   /// Bytes of BVH nodes at both levels.
   uint64_t BvhBytes() const;
+  /// Entries of the top level as the kernels count them (RgRenderParams.top_node_count).
+  uint32_t TopCount() const;
+  /// The kernels' mode constant (RG_BVH_*).
+  uint32_t KernelMode() const;
+  /// The bottom level's nodes, whichever layout the mode uses, as raw bytes.
+  const void* BottomData() const;
+  /// The top level's nodes (escape array or pairs) as raw bytes.
+  const void* TopData() const;
 };
 
 /// Turns a Scene into a SceneSnapshot. Keeps the bottom levels it built and

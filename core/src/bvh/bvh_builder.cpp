@@ -868,3 +868,66 @@ std::vector<RgBvhPair> ToPairs(std::span<const RgBvhNode> nodes, bool topLevel) 
 }
 
 }  // namespace rg::bvh
+
+namespace rg::bvh {
+
+std::vector<RgBvhQuad> ToQuads(std::span<const RgBvhNode> nodes) {
+  std::vector<RgBvhQuad> quads;
+  if (nodes.empty()) return quads;
+  const auto inner = [&](size_t i) { return nodes[i].payload == RG_INNER_NODE; };
+  const auto area = [&](size_t i) {
+    const RgBvhNode& n = nodes[i];
+    const double dx = double(n.hi_x) - n.lo_x, dy = double(n.hi_y) - n.lo_y, dz = double(n.hi_z) - n.lo_z;
+    return dx * dy + dy * dz + dz * dx;
+  };
+  // Builds the quad for binary node `root` (pre-order, children after it) and
+  // returns its index. Recursion depth is the tree's, at most kMaxSahDepth + 27.
+  const auto build = [&](auto&& self, size_t root) -> int32_t {
+    const int32_t index = static_cast<int32_t>(quads.size());
+    quads.emplace_back();
+    std::array<size_t, RG_WIDE> children{};
+    int count = 0;
+    if (!inner(root)) {
+      children[count++] = root;
+    } else {
+      children[count++] = root + 1;
+      children[count++] = static_cast<size_t>(nodes[root + 1].escape);
+      while (count < RG_WIDE) {
+        int best = -1;
+        for (int k = 0; k < count; ++k)
+          if (inner(children[k]) && (best < 0 || area(children[k]) > area(children[best]))) best = k;
+        if (best < 0) break;
+        const size_t open = children[best];
+        children[best] = open + 1;
+        children[count++] = static_cast<size_t>(nodes[open + 1].escape);
+      }
+    }
+    const float inf = std::numeric_limits<float>::infinity();
+    for (int k = 0; k < RG_WIDE; ++k) {
+      float lo[3] = {inf, inf, inf}, hi[3] = {-inf, -inf, -inf};
+      int32_t link = ~0;
+      uint32_t leafCount = 0;
+      if (k < count) {
+        const RgBvhNode& n = nodes[children[k]];
+        lo[0] = n.lo_x; lo[1] = n.lo_y; lo[2] = n.lo_z;
+        hi[0] = n.hi_x; hi[1] = n.hi_y; hi[2] = n.hi_z;
+        if (inner(children[k])) {
+          link = self(self, children[k]);
+        } else {
+          link = ~static_cast<int32_t>(LeafFirst(n.payload));
+          leafCount = LeafCount(n.payload);
+        }
+      }
+      RgBvhQuad& q = quads[static_cast<size_t>(index)];  // self() may have moved the vector
+      q.lo_x[k] = lo[0]; q.lo_y[k] = lo[1]; q.lo_z[k] = lo[2];
+      q.hi_x[k] = hi[0]; q.hi_y[k] = hi[1]; q.hi_z[k] = hi[2];
+      q.child[k] = link;
+      q.count[k] = leafCount;
+    }
+    return index;
+  };
+  build(build, 0);
+  return quads;
+}
+
+}  // namespace rg::bvh

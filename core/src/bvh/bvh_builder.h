@@ -26,6 +26,9 @@ inline constexpr uint32_t kMaxLeafTriangles = 4;
 /// every tree's depth by kMaxSahDepth + 27 < RG_STACK_SIZE (2^27 triangles a mesh).
 inline constexpr uint32_t kMaxSahDepth = 32;
 static_assert(kMaxSahDepth + 28 <= RG_STACK_SIZE, "ordered traversal stack too small");
+/// A wide node is no deeper than the binary node it starts at, and the wide
+/// walk keeps at most RG_WIDE - 1 entries stacked per level of its path.
+static_assert((RG_WIDE - 1) * (kMaxSahDepth + 28) <= RG_WIDE_STACK_SIZE, "wide traversal stack too small");
 
 /// How a bottom level chooses its splits.
 enum class BlasSplit {
@@ -91,6 +94,13 @@ double SahCost(std::span<const RgBvhNode> nodes, bool topLevel);
 /// Bottom-level leaves keep their triangle ranges; top-level leaves (topLevel)
 /// become single-instance leaves.
 std::vector<RgBvhPair> ToPairs(std::span<const RgBvhNode> nodes, bool topLevel);
+
+/// The wide layout of a flattened bottom level: each RgBvhQuad takes a binary
+/// node's two children and opens the inner child of largest surface area until
+/// it has RG_WIDE children or only leaves, so the wide tree's leaves are exactly
+/// the binary tree's (same triangle ranges, same boxes). Pre-order: quad 0 is
+/// the root. A tree that is a single leaf becomes one quad with one child.
+std::vector<RgBvhQuad> ToQuads(std::span<const RgBvhNode> nodes);
 
 /// Leaf payload helpers for bottom levels.
 inline int32_t EncodeLeaf(uint32_t first, uint32_t count) {

@@ -63,6 +63,7 @@ uint64_t SnapshotKey(const SceneSnapshot& s) {
     h = HashVector(s.bottomNodes, h);
     h = HashVector(s.topPairs, h);
     h = HashVector(s.bottomPairs, h);
+    h = HashVector(s.bottomQuads, h);
     h = HashVector(s.triangles, h);
     h = HashVector(s.faces, h);
     h = HashVector(s.normals, h);
@@ -188,6 +189,7 @@ struct DeviceSlot {
     take(s.bottomNodes);
     take(s.topPairs);
     take(s.bottomPairs);
+    take(s.bottomQuads);
     take(s.triangles);
     take(s.meshes);
     take(s.instances);
@@ -207,10 +209,10 @@ struct DeviceSlot {
     if (scene.valid && scene.key == key) return 0.0;
     scene = SceneBuffers{};
     SceneBuffers b;
-    const bool ordered = s.mode == BvhMode::Ordered;
-    // The ordered layout travels in the same kernel arguments as the escape arrays.
-    b.top = ordered ? Upload(s.topPairs) : Upload(s.topNodes);
-    b.bottom = ordered ? Upload(s.bottomPairs) : Upload(s.bottomNodes);
+    // Every layout travels in the same kernel arguments as the escape arrays.
+    b.top = s.topPairs.empty() ? Upload(s.topNodes) : Upload(s.topPairs);
+    b.bottom = s.mode == BvhMode::Wide ? Upload(s.bottomQuads)
+                                       : (s.mode == BvhMode::Ordered ? Upload(s.bottomPairs) : Upload(s.bottomNodes));
     b.tris = Upload(s.triangles);
     b.meshes = Upload(s.meshes);
     b.instances = Upload(s.instances);
@@ -218,11 +220,11 @@ struct DeviceSlot {
     b.normals = Upload(s.normals);
     b.materials = Upload(s.materials);
     b.lights = Upload(s.lights);
-    b.topCount = static_cast<uint32_t>(ordered ? s.topPairs.size() : s.topNodes.size());
+    b.topCount = s.TopCount();
     b.lightCount = static_cast<uint32_t>(s.lights.size());
     b.instanceCount = static_cast<uint32_t>(s.instances.size());
     b.hasNormals = s.normals.empty() ? 0u : 1u;
-    b.mode = s.mode == BvhMode::Paper ? RG_BVH_PAPER : (ordered ? RG_BVH_ORDERED : RG_BVH_SAH);
+    b.mode = s.KernelMode();
     b.world = s.world;
     b.topCond = s.topCond;
     b.topExtent = s.topExtent;
@@ -341,6 +343,17 @@ struct DeviceSlot {
     if (info.platform.find("NVIDIA") != std::string::npos) {
       if (const char* e = std::getenv("RENDERGIRL_NV_MAXRREGCOUNT"); e && *e && std::string(e) != "0")
         options += std::string(" -cl-nv-maxrregcount=") + e;
+    }
+    // CPU compilers (PoCL's LLVM) leave the box and triangle tests as calls that
+    // pass the ray and hit through memory, and give fmin/fmax their NaN rule
+    // (a compare and a blend each); inlined, with plain min/max in the slab
+    // tests, the wide walk ran 1.3x faster on PoCL (docs/PERFORMANCE.md).
+    // GPU compilers inline on their own and have a one-instruction fmin.
+    // RENDERGIRL_CPU_TUNING=0 leaves them out, for comparisons.
+    if (info.type == "cpu") {
+      bool tuning = true;
+      if (const char* e = std::getenv("RENDERGIRL_CPU_TUNING"); e && *e) tuning = std::string(e) != "0";
+      if (tuning) options += " -DRG_FORCE_INLINE=1 -DRG_FAST_MINMAX=1";
     }
     // The compiled program depends on PoCL's work-group method (see device.cpp):
     // name it in the options, so the program cache keeps the two apart.

@@ -53,7 +53,31 @@ uint64_t SceneSnapshot::SceneBytes() const {
 
 uint64_t SceneSnapshot::BvhBytes() const {
   return (topNodes.size() + bottomNodes.size()) * sizeof(RgBvhNode) +
-         (topPairs.size() + bottomPairs.size()) * sizeof(RgBvhPair);
+         (topPairs.size() + bottomPairs.size()) * sizeof(RgBvhPair) + bottomQuads.size() * sizeof(RgBvhQuad);
+}
+
+uint32_t SceneSnapshot::TopCount() const {
+  return static_cast<uint32_t>(topPairs.empty() ? topNodes.size() : topPairs.size());
+}
+
+uint32_t SceneSnapshot::KernelMode() const {
+  switch (mode) {
+    case BvhMode::Paper: return RG_BVH_PAPER;
+    case BvhMode::Sah: return RG_BVH_SAH;
+    case BvhMode::Ordered: return RG_BVH_ORDERED;
+    case BvhMode::Wide: return RG_BVH_WIDE;
+  }
+  return RG_BVH_SAH;
+}
+
+const void* SceneSnapshot::BottomData() const {
+  if (mode == BvhMode::Wide) return bottomQuads.data();
+  if (mode == BvhMode::Ordered) return bottomPairs.data();
+  return bottomNodes.data();
+}
+
+const void* SceneSnapshot::TopData() const {
+  return topPairs.empty() ? static_cast<const void*>(topNodes.data()) : static_cast<const void*>(topPairs.data());
 }
 
 SnapshotBuilder::SnapshotBuilder() = default;
@@ -81,8 +105,8 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   const std::vector<Instance>& instances = scene.Instances();
   const std::span<const Vec3> vertices = scene.Vertices();
   const std::span<const Triangle> allTriangles = scene.Triangles();
-  const bool ordered = mode == BvhMode::Ordered;
-  // The ordered mode walks the very trees of the sah mode, so they share cached levels.
+  // The ordered and wide modes walk the very trees of the sah mode, so they share cached levels.
+  const bool ordered = mode == BvhMode::Ordered || mode == BvhMode::Wide;
   const BvhMode levelMode = ordered ? BvhMode::Sah : mode;
   for (size_t i = 0; i < instances.size(); ++i)
     if (instances[i].mesh >= meshes.size())
@@ -135,7 +159,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
         key = (key ^ v) * 1099511628211ull;
     }
     std::shared_ptr<CachedMesh>& cached =
-        m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), static_cast<int>(mode)}];
+        m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), static_cast<int>(BvhMode::Ordered)}];
     if (!cached || cached->version != key) {
       const auto start = Clock::now();
       std::vector<Triangle> tris;
@@ -179,7 +203,12 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
       continue;
     }
     RgMesh rgMesh{0, 0, static_cast<rg_uint>(snap.triangles.size()), static_cast<rg_uint>(level->triangles.size())};
-    if (ordered) {
+    if (mode == BvhMode::Wide) {
+      std::vector<RgBvhQuad> quads = bvh::ToQuads(level->nodes);
+      rgMesh.node_offset = static_cast<rg_uint>(snap.bottomQuads.size());
+      rgMesh.node_count = static_cast<rg_uint>(quads.size());
+      snap.bottomQuads.insert(snap.bottomQuads.end(), quads.begin(), quads.end());
+    } else if (ordered) {
       std::vector<RgBvhPair> pairs = bvh::ToPairs(level->nodes, false);
       rgMesh.node_offset = static_cast<rg_uint>(snap.bottomPairs.size());
       rgMesh.node_count = static_cast<rg_uint>(pairs.size());
@@ -255,7 +284,8 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   if (!ordered) snap.topNodes = std::move(top.nodes);
 
   stats.topNodes = ordered ? snap.topPairs.size() : snap.topNodes.size();
-  stats.bottomNodes = ordered ? snap.bottomPairs.size() : snap.bottomNodes.size();
+  stats.bottomNodes = mode == BvhMode::Wide ? snap.bottomQuads.size()
+                                             : (ordered ? snap.bottomPairs.size() : snap.bottomNodes.size());
   stats.triangles = snap.triangles.size();
   stats.topSahCost = top.sahCost;
   if (mode == BvhMode::Paper) {
