@@ -6,6 +6,7 @@
 #include <rendergirl/scene.h>
 #include <rendergirl/snapshot.h>
 
+#include <array>
 #include <chrono>
 #include <concepts>
 #include <cstdint>
@@ -46,6 +47,25 @@ std::vector<double> TimeRuns(uint32_t repeat, Fn&& fn) {
     auto start = std::chrono::steady_clock::now();
     fn();
     ms.push_back(MsSince(start));
+  }
+  return ms;
+}
+
+/// One warm-up call of each function, then `repeat` rounds that call each once
+/// in turn; returns every function's milliseconds. Taking turns keeps the
+/// machine's slow spells (on a shared machine they last seconds) from falling
+/// on one side of a comparison.
+template <typename... Fn>
+std::array<std::vector<double>, sizeof...(Fn)> TimeInTurns(uint32_t repeat, Fn&&... fn) {
+  (fn(), ...);
+  std::array<std::vector<double>, sizeof...(Fn)> ms;
+  for (uint32_t i = 0; i < repeat; ++i) {
+    size_t k = 0;
+    ((void)[&] {
+      auto start = std::chrono::steady_clock::now();
+      fn();
+      ms[k++].push_back(MsSince(start));
+    }(), ...);
   }
   return ms;
 }

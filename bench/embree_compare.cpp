@@ -38,14 +38,14 @@ void EmitTraceRow(RowSink& sink, const CommonOptions& common, const EmbreeCompar
       embree.Intersect(std::span(primary).subspan(b, e - b), std::span(embreeHits).subspan(b, e - b));
     });
   };
-  const Timing e1p = Summarize(TimeRuns(common.repeat, [&] { embreePrimary(1); }));
-  const Timing e2p = Summarize(TimeRuns(common.repeat, [&] { embreePrimary(2); }));
-  embree.CheckErrors("rtcIntersect1");
-
   // The first Trace uploads the scene; the renderer keeps it while the
   // snapshot's content hash matches, so the timed calls upload only rays.
   std::vector<RgHit> ours;
-  const Timing op = Summarize(TimeRuns(common.repeat, [&] { ours = renderer.Trace(snapshot, primary); }));
+  auto [e1pMs, e2pMs, opMs] = TimeInTurns(
+      common.repeat, [&] { embreePrimary(1); }, [&] { embreePrimary(2); },
+      [&] { ours = renderer.Trace(snapshot, primary); });
+  embree.CheckErrors("rtcIntersect1");
+  const Timing e1p = Summarize(e1pMs), e2p = Summarize(e2pMs), op = Summarize(opMs);
   RenderSettings traceSettings;
   traceSettings.width = o.width;
   traceSettings.height = o.height;
@@ -60,11 +60,12 @@ void EmitTraceRow(RowSink& sink, const CommonOptions& common, const EmbreeCompar
       embree.Occluded(std::span(shadow).subspan(b, e - b), std::span(embreeOccluded).subspan(b, e - b));
     });
   };
-  const Timing e1s = Summarize(TimeRuns(common.repeat, [&] { embreeShadow(1); }));
-  const Timing e2s = Summarize(TimeRuns(common.repeat, [&] { embreeShadow(2); }));
-  embree.CheckErrors("rtcOccluded1");
   std::vector<RgHit> oursShadow;
-  const Timing os = Summarize(TimeRuns(common.repeat, [&] { oursShadow = renderer.Trace(snapshot, shadow, true); }));
+  auto [e1sMs, e2sMs, osMs] = TimeInTurns(
+      common.repeat, [&] { embreeShadow(1); }, [&] { embreeShadow(2); },
+      [&] { oursShadow = renderer.Trace(snapshot, shadow, true); });
+  embree.CheckErrors("rtcOccluded1");
+  const Timing e1s = Summarize(e1sMs), e2s = Summarize(e2sMs), os = Summarize(osMs);
 
   Row row = BaseRow("embree", open.DeviceName(), o.scene);
   row.Set("platform", renderer.Device().platform);

@@ -16,20 +16,6 @@
 #define RG_GLOBAL __global
 #define RG_CONSTANT __constant
 #define RG_INLINE inline
-/* The walks and their tests (RG_HOT), and the one function the shading code
- * calls them through (RG_ENTRY). With RG_FORCE_INLINE (set for CPU devices) the
- * walks are always inlined, into the trace kernels and into that function,
- * which is never inlined itself: PoCL's compiler otherwise keeps the tests as
- * calls that pass the ray and the hit through memory, and inlining the walks
- * into each of the shading kernel's trace calls would take a 17 s compile
- * instead of 3 s. */
-#ifdef RG_FORCE_INLINE
-#define RG_HOT inline __attribute__((always_inline))
-#define RG_ENTRY __attribute__((noinline))
-#else
-#define RG_HOT inline
-#define RG_ENTRY inline
-#endif
 #define RG_KERNEL __kernel
 
 typedef uint rg_uint;
@@ -82,8 +68,6 @@ inline float rg_length(float3 a) { return sqrt(rg_dot(a, a)); }
 #define RG_GLOBAL
 #define RG_CONSTANT
 #define RG_INLINE inline
-#define RG_HOT inline
-#define RG_ENTRY inline
 #define RG_KERNEL
 
 typedef uint32_t rg_uint;

@@ -29,7 +29,7 @@ typedef struct RgRayPre {
 
 RG_INLINE float rg_safe_inverse(float d) { return rg_fabs(d) < RG_TINY_DIRECTION ? 0.0f : 1.0f / d; }
 
-RG_HOT RgRayPre rg_ray_prepare(rg_float3 org, rg_float3 dir) {
+RG_INLINE RgRayPre rg_ray_prepare(rg_float3 org, rg_float3 dir) {
   RgRayPre r;
   r.org = org;
   r.dir = dir;
@@ -57,7 +57,7 @@ RG_HOT RgRayPre rg_ray_prepare(rg_float3 org, rg_float3 dir) {
 
 /* One slab for an axis the ray does not move along: all of t when the origin
  * lies in the closed slab (on a face plane included), none of it otherwise. */
-RG_HOT void rg_static_slab(float lo, float hi, float o, float* tn, float* tf) {
+RG_INLINE void rg_static_slab(float lo, float hi, float o, float* tn, float* tf) {
   int inside = lo <= o && o <= hi;
   *tn = inside ? -RG_INFINITY : RG_INFINITY;
   *tf = inside ? RG_INFINITY : -RG_INFINITY;
@@ -65,7 +65,7 @@ RG_HOT void rg_static_slab(float lo, float hi, float o, float* tn, float* tf) {
 
 /* Slab test against [lo, hi]: 1 when the ray segment [tmin, tmax] meets the
  * box, with the entry distance in *t_enter (for ordering children). */
-RG_HOT int rg_intersect_box_enter(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax,
+RG_INLINE int rg_intersect_box_enter(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax,
                                      float* t_enter) {
   rg_float3 t0 = (lo - r->org) * r->inv_dir;
   rg_float3 t1 = (hi - r->org) * r->inv_dir;
@@ -86,14 +86,14 @@ RG_HOT int rg_intersect_box_enter(const RgRayPre* r, rg_float3 lo, rg_float3 hi,
 }
 
 /* Slab test against [lo, hi]; returns 1 when the ray segment [tmin, tmax] meets the box. */
-RG_HOT int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax) {
+RG_INLINE int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, float tmin, float tmax) {
   float t_enter;
   return rg_intersect_box_enter(r, lo, hi, tmin, tmax, &t_enter);
 }
 
 /* Watertight triangle test. On a hit with t in (tmin, tmax) writes t and the
  * barycentrics of b (u) and c (v), and returns 1. Both sides of a triangle hit. */
-RG_HOT int rg_intersect_triangle(const RgRayPre* r, rg_float3 a, rg_float3 b, rg_float3 c, float tmin,
+RG_INLINE int rg_intersect_triangle(const RgRayPre* r, rg_float3 a, rg_float3 b, rg_float3 c, float tmin,
                                     float tmax, float* t_out, float* u_out, float* v_out) {
   rg_float3 A = a - r->org;
   rg_float3 B = b - r->org;

@@ -21,7 +21,7 @@ RG_INLINE RgHit rg_aov_pixel(const RgSceneView* s, const RgShadeView* v, const R
                              rg_float3* normal) {
   rg_float3 org = rg_make_float3(p->camera.px, p->camera.py, p->camera.pz);
   rg_float3 dir = rg_camera_direction(&p->camera, (float)x + 0.5f, (float)y + 0.5f);
-  RgHit hit = rg_trace_call(s, org, dir, 0.0f, RG_INFINITY, 0);
+  RgHit hit = rg_trace(s, org, dir, 0.0f, RG_INFINITY, 0);
   *normal = rg_make_float3(0.0f, 0.0f, 0.0f);
   if (hit.triangle != RG_INVALID_ID) *normal = rg_surface(s, v, dir, hit).ns;
   return hit;

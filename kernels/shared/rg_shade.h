@@ -116,7 +116,7 @@ RG_INLINE rg_float3 rg_shade_local(const RgSceneView* s, const RgShadeView* v, R
     if (!rg_light_sample(v->lights + i, surf->p, &wi, &dist, &e)) continue;
     float cos_n = rg_dot(surf->ns, wi);
     if (!(cos_n > 0.0f) || !(rg_dot(surf->ng, wi) > 0.0f)) continue;
-    RgHit occluder = rg_trace_call(s, shadow_org, wi, 0.0f, dist, 1);
+    RgHit occluder = rg_trace(s, shadow_org, wi, 0.0f, dist, 1);
     counts->shadow++;
     if (occluder.triangle != RG_INVALID_ID) continue;
     rg_float3 h = rg_normalize3(wi - dir);
@@ -156,7 +156,7 @@ RG_INLINE rg_float3 rg_radiance(const RgSceneView* s, const RgShadeView* v, rg_f
   while (top > 0) {
     RgPathEntry e = stack[--top];
     if (e.depth > 0u) counts->secondary++;
-    RgHit hit = rg_trace_call(s, e.org, e.dir, 0.0f, RG_INFINITY, 0);
+    RgHit hit = rg_trace(s, e.org, e.dir, 0.0f, RG_INFINITY, 0);
     if (hit.triangle == RG_INVALID_ID) {
       color += e.weight * v->world;
       continue;

@@ -54,13 +54,13 @@ typedef struct RgSceneView {
  * 0 when every instance is the identity: object rays are the world ray. */
 #define RG_TOP_PAD_EPS (32.0f * 5.9604645e-8f)
 
-RG_HOT float rg_top_pad(const RgSceneView* s, rg_float3 org) {
+RG_INLINE float rg_top_pad(const RgSceneView* s, rg_float3 org) {
   if (s->top_cond == 0.0f) return 0.0f;
   float o = rg_fmax(rg_fmax(rg_fabs(org.x), rg_fabs(org.y)), rg_fabs(org.z));
   return RG_TOP_PAD_EPS * s->top_cond * (2.0f * o + s->top_extent);
 }
 
-RG_HOT RgHit rg_miss(void) {
+RG_INLINE RgHit rg_miss(void) {
   RgHit h;
   h.t = RG_INFINITY;
   h.u = 0.0f;
@@ -73,12 +73,12 @@ RG_HOT RgHit rg_miss(void) {
   return h;
 }
 
-RG_HOT rg_float3 rg_xform_point(RG_GLOBAL const float* m, rg_float3 p) {
+RG_INLINE rg_float3 rg_xform_point(RG_GLOBAL const float* m, rg_float3 p) {
   return rg_make_float3(m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
                         m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]);
 }
 
-RG_HOT rg_float3 rg_xform_vector(RG_GLOBAL const float* m, rg_float3 v) {
+RG_INLINE rg_float3 rg_xform_vector(RG_GLOBAL const float* m, rg_float3 v) {
   return rg_make_float3(m[0] * v.x + m[1] * v.y + m[2] * v.z, m[4] * v.x + m[5] * v.y + m[6] * v.z,
                         m[8] * v.x + m[9] * v.y + m[10] * v.z);
 }
@@ -111,7 +111,7 @@ typedef struct RgNodeView {
 } RgNodeView;
 
 #if defined(__OPENCL_VERSION__) && defined(RG_VECTOR_LOADS)
-RG_HOT RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
+RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)n;
   float4 a = q[0], b = q[1], c = q[2], d = q[3];
   RgPairView p;
@@ -126,7 +126,7 @@ RG_HOT RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   return p;
 }
 
-RG_HOT RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
+RG_INLINE RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)t;
   float4 a = q[0], b = q[1], c = q[2];
   RgTriView v;
@@ -138,7 +138,7 @@ RG_HOT RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   return v;
 }
 
-RG_HOT RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
+RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)n;
   float4 a = q[0], b = q[1];
   RgNodeView v;
@@ -149,7 +149,7 @@ RG_HOT RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
   return v;
 }
 #else
-RG_HOT RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
+RG_INLINE RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   RgPairView p;
   p.l_lo = rg_make_float3(n->l_lo_x, n->l_lo_y, n->l_lo_z);
   p.left = n->left;
@@ -162,7 +162,7 @@ RG_HOT RgPairView rg_load_pair(RG_GLOBAL const RgBvhPair* n) {
   return p;
 }
 
-RG_HOT RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
+RG_INLINE RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   RgTriView v;
   v.a = rg_make_float3(t->ax, t->ay, t->az);
   v.id = t->id;
@@ -172,7 +172,7 @@ RG_HOT RgTriView rg_load_triangle(RG_GLOBAL const RgTriangle* t) {
   return v;
 }
 
-RG_HOT RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
+RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
   RgNodeView v;
   v.lo = rg_make_float3(n->lo_x, n->lo_y, n->lo_z);
   v.escape = n->escape;
@@ -185,7 +185,7 @@ RG_HOT RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
 /* Tests triangles [first, first + count) of the triangle array; returns 1 when
  * any_hit found one (the caller stops), else 0. Updates *hit on a better hit.
  * In a merged bottom level each triangle names its own instance. */
-RG_HOT int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
+RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
                                 rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint i = first; i < first + count; ++i) {
     RgTriView tri = rg_load_triangle(s->tris + i);
@@ -222,12 +222,12 @@ RG_HOT int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint fi
 
 /* A stacked subtree is still worth entering: its box was entered no later
  * than the best hit (with the slab test's margin, so ties are kept). */
-RG_HOT int rg_still_open(float t_enter, float best) { return t_enter <= best * RG_SLAB_SCALE || best == RG_INFINITY; }
+RG_INLINE int rg_still_open(float t_enter, float best) { return t_enter <= best * RG_SLAB_SCALE || best == RG_INFINITY; }
 
 /* One step of an ordered walk after a node's two boxes were tested (leaf hits
  * already handled and cleared): enter the nearer hit child and push the other,
  * or pop the nearest stacked subtree still open. Returns 0 when the walk is done. */
-RG_HOT int rg_ordered_next(int left, int right, int hl, int hr, float tl, float tr, float best, int* stack_node,
+RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, float tr, float best, int* stack_node,
                               float* stack_t, int* sp, int* cur) {
   if (hl && hr) {
     int near_first = tl <= tr;
@@ -254,7 +254,7 @@ RG_HOT int rg_ordered_next(int left, int right, int hl, int hr, float tl, float 
 /* Ordered walk of one instance's bottom level: both children's boxes from one
  * node, leaves tested at once, the nearer inner child entered first and the
  * other pushed with its entry distance. Returns 1 when any_hit found a hit. */
-RG_HOT int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance,
+RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance,
                                       int merged, float tmin, int any_hit, RgHit* hit) {
   if (mesh.node_count == 0u) return 0;
   RG_GLOBAL const RgBvhPair* nodes = s->bottom2 + mesh.node_offset;
@@ -291,7 +291,7 @@ RG_HOT int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, RgMe
  * as the two-child one does. On the device the lanes are one float4 each; the
  * host runs the scalar form. */
 #ifdef __OPENCL_VERSION__
-RG_HOT int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, float tmin, float tmax,
+RG_INLINE int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, float tmin, float tmax,
                             float4* t_enter, int4* child, uint4* count) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)node;
   const float4 lox = q[0], loy = q[1], loz = q[2], hix = q[3], hiy = q[4], hiz = q[5];
@@ -332,7 +332,7 @@ RG_HOT int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, flo
 /* Ordered walk of one instance's bottom level in the wide layout: the leaves a
  * node's boxes let in are tested at once, then the nearest inner child entered
  * and the others pushed, farthest first. Returns 1 when any_hit found a hit. */
-RG_HOT int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance, int merged,
+RG_INLINE int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance, int merged,
                                    float tmin, int any_hit, RgHit* hit) {
   if (mesh.node_count == 0u) return 0;
   RG_GLOBAL const RgBvhQuad* nodes = s->bottom4 + mesh.node_offset;
@@ -365,39 +365,42 @@ RG_HOT int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh 
       if (rg_intersect_box_enter(r, lo, hi, tmin, hit->t, &te[k])) mask |= 1 << k;
     }
 #endif
-    /* Leaves first: their hits shorten the ray before inner children are ordered. */
+    /* Every child the boxes let in, pushed so that the nearest is on top (an
+     * insertion sort of at most four); leaves go on the stack as
+     * ~(first << RG_LEAF_COUNT_BITS | count). Then the nearest entries still
+     * open are popped: leaves are tested there, in order of their boxes, so a
+     * hit culls the farther ones, and the first inner node is entered. (Testing
+     * a node's leaves before its inner children, as the two-child walk does,
+     * costs more here: 8.1 triangle tests a primary ray on Sponza against 7.3.) */
+    const int base = sp;
     for (int k = 0; k < RG_WIDE; ++k) {
-      if (!((mask >> k) & 1) || link[k] >= 0) continue;
-      if (rg_test_triangles(s, r, mesh.tri_offset + (rg_uint)(~link[k]), cnt[k], instance, merged, tmin, any_hit,
-                            hit))
-        return 1;
-    }
-    /* Inner children still open, pushed; then the pushed ones sorted nearest
-     * on top, and the nearest entered. */
-    int pushed = 0;
-    for (int k = 0; k < RG_WIDE; ++k) {
-      if (!((mask >> k) & 1) || link[k] < 0 || !rg_still_open(te[k], hit->t)) continue;
-      int j = sp + pushed;
-      while (j > sp && stack_t[j - 1] < te[k]) { /* insertion: farther ones below */
+      if (!((mask >> k) & 1)) continue;
+      int entry = link[k] >= 0 ? link[k] : ~(int)(((rg_uint)(~link[k]) << RG_LEAF_COUNT_BITS) | cnt[k]);
+      int j = sp++;
+      while (j > base && stack_t[j - 1] < te[k]) {
         stack_node[j] = stack_node[j - 1];
         stack_t[j] = stack_t[j - 1];
         --j;
       }
-      stack_node[j] = link[k];
+      stack_node[j] = entry;
       stack_t[j] = te[k];
-      ++pushed;
     }
-    sp += pushed;
     for (;;) {
       if (sp == 0) return 0;
       --sp;
-      if (rg_still_open(stack_t[sp], hit->t)) break;
+      if (!rg_still_open(stack_t[sp], hit->t)) continue;
+      const int entry = stack_node[sp];
+      if (entry >= 0) break;
+      const rg_uint leaf = (rg_uint)(~entry);
+      if (rg_test_triangles(s, r, mesh.tri_offset + (leaf >> RG_LEAF_COUNT_BITS), leaf & (rg_uint)RG_LEAF_MAX_TRIS,
+                            instance, merged, tmin, any_hit, hit))
+        return 1;
     }
     cur = stack_node[sp];
   }
 }
 
-RG_HOT int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir, const RgRayPre* world,
+RG_INLINE int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir, const RgRayPre* world,
                                  rg_uint first, rg_uint count, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint k = first; k < first + count; ++k) {
     RG_GLOBAL const RgInstance* inst = s->instances + k;
@@ -415,7 +418,7 @@ RG_HOT int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir
 
 /* Ordered walk of the top level (two-child nodes in both the ordered and the
  * wide mode); its leaves hand the ray to bottom levels. */
-RG_HOT RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax,
+RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax,
                                  int any_hit) {
   RgHit hit = rg_miss();
   hit.t = tmax;
@@ -452,7 +455,7 @@ RG_HOT RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 dir
 }
 
 /* Closest hit (any_hit = 0) or any hit in (max(tmin, 0), tmax). */
-RG_HOT RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
+RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
   /* Nothing behind the origin: the conservative margins (RG_SLAB_SCALE on the
    * far distance and on the best t) widen only non-negative distances, so a
    * negative tmin (or a NaN one) counts as 0 and every mode culls alike. */
@@ -507,11 +510,6 @@ RG_HOT RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, float 
   }
   if (hit.triangle == RG_INVALID_ID) hit.t = RG_INFINITY;
   return hit;
-}
-
-/* rg_trace as one function for the shading code (see RG_ENTRY). */
-RG_ENTRY RgHit rg_trace_call(const RgSceneView* s, rg_float3 org, rg_float3 dir, float tmin, float tmax, int any_hit) {
-  return rg_trace(s, org, dir, tmin, tmax, any_hit);
 }
 
 #endif /* RG_TRAVERSE_H */

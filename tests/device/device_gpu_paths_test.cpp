@@ -65,8 +65,8 @@ TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
   ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_VECTOR_LOADS", "16-byte loads and field reads traced different hits");
 }
 
-TEST(DeviceCpuTuning, SameHitsInlinedAndWithPlainMinMax) {
-  // RG_FORCE_INLINE and RG_FAST_MINMAX apply to CPU devices only; elsewhere
+TEST(DeviceCpuTuning, SameHitsWithPlainMinMax) {
+  // RG_FAST_MINMAX applies to CPU devices only; elsewhere
   // both runs build the same program, and must agree all the more.
   RG_REQUIRE_RENDERER(shared);
   ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_CPU_TUNING", "the CPU tuning changed hits");

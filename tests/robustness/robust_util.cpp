@@ -7,23 +7,43 @@
 #include <cstring>
 #include <iostream>
 
+#include <rendergirl/snapshot.h>
+
 #include "support/cpu_reference.h"
 #include "support/shared_renderer.h"
 
 namespace rg::test {
 
 std::vector<RgHit> OurHits(const Scene& scene, std::span<const RgRay> rays) {
+  // The sah mode's CPU hits are the answer; every other mode must give the
+  // same triangle, instance and t bits (paper where its work stays small), and
+  // the device the same as the CPU run of the same headers in each mode.
+  constexpr double kPaperWork = 5e8;  // rays x triangles
   SnapshotBuilder builder;
-  const SceneSnapshot snapshot = builder.Build(scene, BvhMode::Sah);
-  std::vector<RgHit> cpu = CpuTrace(snapshot, rays);
-  if (Renderer* renderer = SharedRenderer()) {
-    const std::vector<RgHit> device = renderer->Trace(snapshot, rays);
+  std::vector<RgHit> answer;
+  for (BvhMode mode : {BvhMode::Sah, BvhMode::Ordered, BvhMode::Wide, BvhMode::Paper}) {
+    if (mode == BvhMode::Paper && double(rays.size()) * double(scene.Triangles().size()) > kPaperWork) continue;
+    SCOPED_TRACE(BvhModeName(mode));
+    const SceneSnapshot snapshot = builder.Build(scene, mode);
+    std::vector<RgHit> cpu = CpuTrace(snapshot, rays);
+    if (Renderer* renderer = SharedRenderer()) {
+      const std::vector<RgHit> device = renderer->Trace(snapshot, rays);
+      uint64_t differing = 0;
+      for (size_t i = 0; i < rays.size(); ++i)
+        differing += cpu[i].triangle != device[i].triangle || std::memcmp(&cpu[i].t, &device[i].t, sizeof(float)) != 0;
+      EXPECT_EQ(differing, 0u) << "device hits equal the CPU run of the same headers";
+    }
+    if (answer.empty()) {
+      answer = std::move(cpu);
+      continue;
+    }
     uint64_t differing = 0;
     for (size_t i = 0; i < rays.size(); ++i)
-      differing += cpu[i].triangle != device[i].triangle || std::memcmp(&cpu[i].t, &device[i].t, sizeof(float)) != 0;
-    EXPECT_EQ(differing, 0u) << "device hits equal the CPU run of the same headers";
+      differing += cpu[i].triangle != answer[i].triangle || cpu[i].instance != answer[i].instance ||
+                   std::memcmp(&cpu[i].t, &answer[i].t, sizeof(float)) != 0;
+    EXPECT_EQ(differing, 0u) << "hits differ from the sah mode's";
   }
-  return cpu;
+  return answer;
 }
 
 RgRay RayTo(Vec3 origin, Vec3 target, float tmin) {

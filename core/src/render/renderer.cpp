@@ -344,16 +344,16 @@ struct DeviceSlot {
       if (const char* e = std::getenv("RENDERGIRL_NV_MAXRREGCOUNT"); e && *e && std::string(e) != "0")
         options += std::string(" -cl-nv-maxrregcount=") + e;
     }
-    // CPU compilers (PoCL's LLVM) leave the box and triangle tests as calls that
-    // pass the ray and hit through memory, and give fmin/fmax their NaN rule
-    // (a compare and a blend each); inlined, with plain min/max in the slab
-    // tests, the wide walk ran 1.3x faster on PoCL (docs/PERFORMANCE.md).
-    // GPU compilers inline on their own and have a one-instruction fmin.
-    // RENDERGIRL_CPU_TUNING=0 leaves them out, for comparisons.
+    // On CPUs fmin/fmax cost a compare and a blend each for their NaN rule;
+    // the slab tests, which never see a NaN, take plain min/max there
+    // (RG_FAST_MINMAX, kernels/shared/rg_compat.h): the wide walk ran 6% faster
+    // on PoCL. GPUs have a one-instruction fmin. RENDERGIRL_CPU_TUNING=0 leaves
+    // it out, for comparisons. (Forcing the walks inline as well measured no
+    // faster and made PoCL's first compile 7.6 s instead of 2 s.)
     if (info.type == "cpu") {
       bool tuning = true;
       if (const char* e = std::getenv("RENDERGIRL_CPU_TUNING"); e && *e) tuning = std::string(e) != "0";
-      if (tuning) options += " -DRG_FORCE_INLINE=1 -DRG_FAST_MINMAX=1";
+      if (tuning) options += " -DRG_FAST_MINMAX=1";
     }
     // The compiled program depends on PoCL's work-group method (see device.cpp):
     // name it in the options, so the program cache keeps the two apart.
