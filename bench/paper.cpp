@@ -215,15 +215,20 @@ void RunPaper(const CommonOptions& common, const PaperOptions& o) {
     // stays affordable where paper mode is slow.
     std::optional<uint64_t> mismatches;
     std::string checkNote;
-    if (modes.size() < 2) {
-      checkNote = "needs two modes";
-    } else if (anyPaper && testsPerRay * sample.size() > o.maxPaperWork) {
-      checkNote = "paper work of the sample is over --max-paper-work";
+    // Where paper mode's work on the sample is over the bound, the other modes
+    // are still checked against each other, and the row says paper was left out.
+    std::vector<const ModeBuild*> checked;
+    const bool paperTooSlow = anyPaper && testsPerRay * sample.size() > o.maxPaperWork;
+    for (const ModeBuild& mb : modes)
+      if (!(paperTooSlow && mb.mode == BvhMode::Paper)) checked.push_back(&mb);
+    if (checked.size() < 2) {
+      checkNote = paperTooSlow ? "paper work of the sample is over --max-paper-work" : "needs two modes";
     } else {
-      const std::vector<RgHit> first = renderer.Trace(modes[0].snapshot, sample);
+      if (paperTooSlow) checkNote = "paper left out: its work on the sample is over --max-paper-work";
+      const std::vector<RgHit> first = renderer.Trace(checked[0]->snapshot, sample);
       uint64_t n = 0;
-      for (size_t k = 1; k < modes.size(); ++k) {
-        const std::vector<RgHit> other = renderer.Trace(modes[k].snapshot, sample);
+      for (size_t k = 1; k < checked.size(); ++k) {
+        const std::vector<RgHit> other = renderer.Trace(checked[k]->snapshot, sample);
         for (size_t i = 0; i < sample.size(); ++i)
           n += first[i].triangle != other[i].triangle || first[i].instance != other[i].instance ||
                !(first[i].t == other[i].t || (std::isinf(first[i].t) && std::isinf(other[i].t)));
@@ -260,6 +265,7 @@ void RunPaper(const CommonOptions& common, const PaperOptions& o) {
       if (mismatches) {
         row.Set("hits_identical", *mismatches == 0);
         row.Set("hit_mismatches", *mismatches);
+        if (!checkNote.empty()) row.Set("hit_check_note", checkNote);
       } else {
         row.SetNull("hits_identical");
         row.SetNull("hit_mismatches");

@@ -32,9 +32,9 @@ import matplotlib.ticker  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 # Line style, marker and colour of each BVH mode in every chart.
-MODE_STYLE = {"paper": "--", "sah": "-", "ordered": "-."}
-MODE_MARKER = {"paper": "s", "sah": "o", "ordered": "^"}
-MODE_COLOUR = {"paper": "C1", "sah": "C0", "ordered": "C2"}
+MODE_STYLE = {"paper": "--", "sah": "-", "ordered": "-.", "wide": ":"}
+MODE_MARKER = {"paper": "s", "sah": "o", "ordered": "^", "wide": "D"}
+MODE_COLOUR = {"paper": "C1", "sah": "C0", "ordered": "C2", "wide": "C3"}
 
 
 def load(paths):
@@ -204,26 +204,33 @@ def plot_scale(rows, path, device):
 
 
 def plot_spp(rows, path, device):
-    # One line per scene (solid: sRGB-encoded RMSE, dashed: linear), so a user can pick a point.
+    # One line per scene and device (solid: sRGB-encoded RMSE; PoCL and the GPU in one chart, so
+    # the time panel shows where each device reaches an error), so a user can pick a point.
     scenes = sorted({scene_label(r) for r in rows})
+    devices = sorted({r["device"] for r in rows})
+    styles = ["o-", "s--", "^:", "d-."]
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     for i, scene in enumerate(scenes):
-        sel = sorted((r for r in rows if scene_label(r) == scene), key=lambda r: r["spp"])
-        colour = f"C{i}"
-        for field, style, name in (("rmse_srgb", "o-", "sRGB"), ("rmse_linear", "s--", "linear")):
-            ys = [max(r[field], 1e-9) for r in sel]
-            label = f"{scene} {sel[0]['width']}x{sel[0]['height']}, {name}"
-            axes[0].loglog([r["spp"] for r in sel], ys, style, color=colour, label=label, markersize=4)
-            axes[1].loglog([r["total_ms_median"] for r in sel], ys, style, color=colour, label=label, markersize=4)
+        for j, dev in enumerate(devices):
+            sel = sorted((r for r in rows if scene_label(r) == scene and r["device"] == dev), key=lambda r: r["spp"])
+            if not sel:
+                continue
+            ys = [max(r["rmse_srgb"], 1e-9) for r in sel]
+            label = f"{scene} {sel[0]['width']}x{sel[0]['height']}, {dev[:28]}"
+            style = styles[j % len(styles)]
+            axes[0].loglog([r["spp"] for r in sel], ys, style, color=f"C{i}", label=label, markersize=4)
+            axes[1].loglog([r["total_ms_median"] for r in sel], ys, style, color=f"C{i}", label=label, markersize=4)
     axes[0].set_xlabel("samples per pixel")
     axes[1].set_xlabel("render time, median (ms)")
     r0 = rows[0]
     for ax in axes:
-        ax.set_ylabel(f"RMSE against {r0['reference_spp']} spp")
+        ax.set_ylabel(f"RMSE (sRGB) against {r0['reference_spp']} spp")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle(f"Samples against error and time: {r0['bvh']} BVH, {device}, reference {r0['reference_spp']} spp")
-    caption(fig, "Stratified samples per pixel; RMSE over R, G, B; times from `rendergirl bench` at the same spp.")
+        ax.legend(fontsize=6)
+    fig.suptitle(f"Samples against error and time: {r0['bvh']} BVH, reference {r0['reference_spp']} spp "
+                 f"rendered on the same device")
+    caption(fig, "Stratified samples per pixel; RMSE over R, G, B of sRGB-encoded values; times: whole render "
+                 "from `rendergirl bench` at the same spp (median of repeated renders).")
     save(fig, path)
 
 
@@ -282,6 +289,8 @@ def main(argv=None):
     for experiment, kind, fn in PLOTS:
         subset = [r for r in rows if r.get("experiment") == experiment]
         devices = by_device(subset)
+        if experiment == "spp" and subset:  # every device in one chart
+            devices = {"all devices": subset}
         for device, group in devices.items():
             fn(group, out_name(a.out_dir, kind, device, len(devices) > 1), device)
             made += 1
