@@ -183,7 +183,7 @@ if [[ "$what" == *wide* ]]; then
   sponza="$shared/crytek_sponza/sponza.obj"
   cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
   wide="$out/wide.jsonl"; : >"$wide"
-  for round in 1 2; do
+  for round in $(seq "${RG_WIDE_ROUNDS:-1}"); do
     for regs in 0 72; do
       for size in "1920 1080" "3840 2160"; do
         set -- $size
@@ -235,6 +235,14 @@ if [[ "$what" == *spp* ]]; then
       >"$out/spp_gpu_$scene.log" 2>&1
     echo "spp $scene: rc=$? $(wc -l <"$out/spp_gpu_$scene.jsonl" 2>/dev/null) rows"
   done
+fi
+
+if [[ "$what" == *scale* ]]; then
+  # Build and trace against triangle count on the GPU, up to 100 million triangles.
+  timeout 330 "$d/bin/rg_bench" scale --triangles 1000000,10000000,100000000 --size 1024 --bvh sah,ordered,wide \
+    --device gpu --repeat 5 --out "$out/scale_gpu.jsonl" >"$out/scale_gpu.log" 2>&1
+  echo "scale: rc=$?"; tail -3 "$out/scale_gpu.log"
+  free -g | head -2
 fi
 
 if [[ "$what" == *steps* ]]; then
