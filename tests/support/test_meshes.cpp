@@ -78,6 +78,19 @@ MeshData Icosphere(int subdivisions, float radius, Vec3 centre) {
   return m;
 }
 
+MeshData ExponentialSpread(int count) {
+  MeshData mesh;
+  for (int i = 0; i < count; ++i) {
+    const float x = std::ldexp(1.0f, i % 60) * (1.0f + 0.001f * static_cast<float>(i));
+    const uint32_t b = static_cast<uint32_t>(mesh.vertices.size());
+    mesh.vertices.push_back({x, 0, 0});
+    mesh.vertices.push_back({x, 1, 0});
+    mesh.vertices.push_back({x, 0, 1});
+    mesh.Add(b, b + 1, b + 2);
+  }
+  return mesh;
+}
+
 MeshData Grid(int n, float step, Vec3 origin, const std::function<float(int, int)>& height) {
   MeshData m;
   const int side = n + 1;

@@ -31,6 +31,11 @@ MeshData Icosphere(int subdivisions, float radius = 1.0f, Vec3 centre = {});
 /// triangles per cell with alternating diagonals, z = origin.z + height(i, j).
 MeshData Grid(int n, float step, Vec3 origin, const std::function<float(int, int)>& height = {});
 
+/// `count` small triangles at exponentially growing distances along x (2^0 to
+/// 2^59 times a slowly growing factor): a mesh that defeats SAH balance, so the
+/// builder's depth guard decides the tree's depth.
+MeshData ExponentialSpread(int count);
+
 /// Adds the mesh to `scene` (its own vertices, one instance); returns the instance index.
 uint32_t AddToScene(Scene& scene, const MeshData& mesh, const Mat4& objectToWorld = Mat4::Identity(),
                     const char* name = "mesh");

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 // The ordered layout (RgBvhPair) derived from the escape-index arrays.
 #include "bvh/bvh_builder.h"
+#include "support/box_checks.h"
 #include "support/test_meshes.h"
 
 #include <gtest/gtest.h>
@@ -11,25 +12,12 @@
 namespace rg::bvh {
 namespace {
 
-struct Box {
-  float lo[3], hi[3];
-};
+using test::Box;
+using test::Contains;
+using test::ContainsPoint;
 
 Box LeftBox(const RgBvhPair& p) { return {{p.l_lo_x, p.l_lo_y, p.l_lo_z}, {p.l_hi_x, p.l_hi_y, p.l_hi_z}}; }
 Box RightBox(const RgBvhPair& p) { return {{p.r_lo_x, p.r_lo_y, p.r_lo_z}, {p.r_hi_x, p.r_hi_y, p.r_hi_z}}; }
-
-bool Contains(const Box& outer, const Box& inner) {
-  for (int k = 0; k < 3; ++k)
-    if (inner.lo[k] < outer.lo[k] || inner.hi[k] > outer.hi[k]) return false;
-  return true;
-}
-
-bool ContainsPoint(const Box& b, float x, float y, float z) {
-  const float p[3] = {x, y, z};
-  for (int k = 0; k < 3; ++k)
-    if (p[k] < b.lo[k] || p[k] > b.hi[k]) return false;
-  return true;
-}
 
 // Walks the pairs from the root; counts how often each triangle is reached and
 // checks every child box contains what lies below it.
@@ -115,15 +103,7 @@ TEST(BvhPairs, TopLevelLeavesAreSingleInstances) {
 TEST(BvhPairs, DepthStaysWithinTheTraversalStack) {
   // Triangles at exponentially growing distances defeat SAH balance; the depth
   // guard must still bound the tree for the ordered walk's stack.
-  test::MeshData mesh;
-  for (int i = 0; i < 3000; ++i) {
-    const float x = std::ldexp(1.0f, i % 60) * (1.0f + 0.001f * static_cast<float>(i));
-    const uint32_t b = static_cast<uint32_t>(mesh.vertices.size());
-    mesh.vertices.push_back({x, 0, 0});
-    mesh.vertices.push_back({x, 1, 0});
-    mesh.vertices.push_back({x, 0, 1});
-    mesh.Add(b, b + 1, b + 2);
-  }
+  test::MeshData mesh = test::ExponentialSpread(3000);
   BottomLevel level = BuildBottomLevel(mesh.vertices, mesh.triangles, 0, BlasSplit::Sah);
   EXPECT_LT(level.maxDepth, static_cast<uint32_t>(RG_STACK_SIZE));
   std::vector<RgBvhPair> pairs = ToPairs(level.nodes, false);

@@ -2,6 +2,7 @@
 // The wide layout (RgBvhQuad) collapsed from the escape-index arrays: the same
 // leaves, boxes that contain what lies below them, a bounded walk.
 #include "bvh/bvh_builder.h"
+#include "support/box_checks.h"
 #include "support/test_meshes.h"
 
 #include <gtest/gtest.h>
@@ -13,25 +14,12 @@
 namespace rg::bvh {
 namespace {
 
-struct Box {
-  float lo[3], hi[3];
-};
+using test::Box;
+using test::Contains;
+using test::ContainsPoint;
 
 Box ChildBox(const RgBvhQuad& q, int k) {
   return {{q.lo_x[k], q.lo_y[k], q.lo_z[k]}, {q.hi_x[k], q.hi_y[k], q.hi_z[k]}};
-}
-
-bool Contains(const Box& outer, const Box& inner) {
-  for (int k = 0; k < 3; ++k)
-    if (inner.lo[k] < outer.lo[k] || inner.hi[k] > outer.hi[k]) return false;
-  return true;
-}
-
-bool ContainsPoint(const Box& b, float x, float y, float z) {
-  const float p[3] = {x, y, z};
-  for (int k = 0; k < 3; ++k)
-    if (p[k] < b.lo[k] || p[k] > b.hi[k]) return false;
-  return true;
 }
 
 struct WalkResult {
@@ -140,15 +128,7 @@ TEST(BvhQuads, EmptyLevelHasNoQuads) {
 TEST(BvhQuads, DeepTreeStaysWithinTheWideStack) {
   // Triangles at exponentially growing distances defeat SAH balance: the
   // deepest trees the depth guard allows.
-  test::MeshData mesh;
-  for (int i = 0; i < 3000; ++i) {
-    const float x = std::ldexp(1.0f, i % 60) * (1.0f + 0.001f * static_cast<float>(i));
-    const uint32_t b = static_cast<uint32_t>(mesh.vertices.size());
-    mesh.vertices.push_back({x, 0, 0});
-    mesh.vertices.push_back({x, 1, 0});
-    mesh.vertices.push_back({x, 0, 1});
-    mesh.Add(b, b + 1, b + 2);
-  }
+  test::MeshData mesh = test::ExponentialSpread(3000);
   BottomLevel level = BuildBottomLevel(mesh.vertices, mesh.triangles, 0, BlasSplit::Sah);
   CheckCollapse(level);
 }
