@@ -329,9 +329,10 @@ RG_INLINE int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, 
 }
 #endif
 
-/* Ordered walk of one instance's bottom level in the wide layout: the leaves a
- * node's boxes let in are tested at once, then the nearest inner child entered
- * and the others pushed, farthest first. Returns 1 when any_hit found a hit. */
+/* Ordered walk of one instance's bottom level in the wide layout: every child
+ * a node's boxes let in is stacked by entry distance, and the nearest open
+ * entries are taken first (leaves tested, the first inner node entered). At
+ * most three entries per level stay stacked. Returns 1 when any_hit found a hit. */
 RG_INLINE int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance, int merged,
                                    float tmin, int any_hit, RgHit* hit) {
   if (mesh.node_count == 0u) return 0;
