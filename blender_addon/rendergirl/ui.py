@@ -16,7 +16,7 @@ class RenderGirlSettings(bpy.types.PropertyGroup):
         name="BVH", description="How the acceleration structure is built and walked",
         items=[("SAH", "SAH", "Binned SAH at both levels, stackless walk"),
                ("ORDERED", "Ordered", "SAH trees walked nearest child first"),
-               ("WIDE", "Wide", "The ordered walk over four-child nodes, four boxes in one step (fastest on CPUs)"),
+               ("WIDE", "Wide", "The ordered walk over four-child nodes, four boxes in one step (fast on CPUs)"),
                ("PAPER", "Paper (2016)", "The original method: object leaves, median split")],
         default="SAH")
     device: bpy.props.EnumProperty(name="Device", description="OpenCL device that renders",
