@@ -42,9 +42,9 @@ struct SceneSnapshot {
   std::vector<RgBvhQuad> bottomQuads;  ///< wide mode only; RgMesh node ranges index these
   std::vector<RgTriangle> triangles;   ///< grouped per mesh, in leaf order
   std::vector<RgMesh> meshes;
-  std::vector<RgInstance> instances;
+  std::vector<RgInstance> instances;  ///< the scene's, then in ordered and wide modes the merged group's (if any)
   float topCond = 0.0f;    ///< largest condition number of a transformed instance (0: all identity)
-  float topExtent = 0.0f;  ///< largest |coordinate| of a top-level box or transformed instance origin (0: all identity)   ///< the scene's, then in ordered mode the merged group's (if any)
+  float topExtent = 0.0f;  ///< largest |coordinate| of a top-level box or transformed instance origin (0: all identity)
   std::vector<RgFace> faces;           ///< load order
   std::vector<float> normals;          ///< 4 floats per normal; empty when the scene has none
   std::vector<RgMaterial> materials;
@@ -66,10 +66,6 @@ struct SceneSnapshot {
   uint32_t TopCount() const;
   /// The kernels' mode constant (RG_BVH_*).
   uint32_t KernelMode() const;
-  /// The bottom level's nodes, whichever layout the mode uses, as raw bytes.
-  const void* BottomData() const;
-  /// The top level's nodes (escape array or pairs) as raw bytes.
-  const void* TopData() const;
 };
 
 /// Turns a Scene into a SceneSnapshot. Keeps the bottom levels it built and

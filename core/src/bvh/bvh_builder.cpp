@@ -867,10 +867,6 @@ std::vector<RgBvhPair> ToPairs(std::span<const RgBvhNode> nodes, bool topLevel) 
   return pairs;
 }
 
-}  // namespace rg::bvh
-
-namespace rg::bvh {
-
 std::vector<RgBvhQuad> ToQuads(std::span<const RgBvhNode> nodes) {
   std::vector<RgBvhQuad> quads;
   if (nodes.empty()) return quads;

@@ -70,16 +70,6 @@ uint32_t SceneSnapshot::KernelMode() const {
   return RG_BVH_SAH;
 }
 
-const void* SceneSnapshot::BottomData() const {
-  if (mode == BvhMode::Wide) return bottomQuads.data();
-  if (mode == BvhMode::Ordered) return bottomPairs.data();
-  return bottomNodes.data();
-}
-
-const void* SceneSnapshot::TopData() const {
-  return topPairs.empty() ? static_cast<const void*>(topNodes.data()) : static_cast<const void*>(topPairs.data());
-}
-
 SnapshotBuilder::SnapshotBuilder() = default;
 SnapshotBuilder::~SnapshotBuilder() = default;
 
