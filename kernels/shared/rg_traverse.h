@@ -291,6 +291,13 @@ RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, R
  * as the two-child one does. On the device the lanes are one float4 each; the
  * host runs the scalar form. */
 #ifdef __OPENCL_VERSION__
+/* rg_static_slab for four boxes at once. */
+RG_INLINE void rg_static_slab4(float4 lo, float4 hi, float o, float4* tn, float4* tf) {
+  const int4 inside = islessequal(lo, (float4)(o)) & islessequal((float4)(o), hi);
+  *tn = select((float4)(RG_INFINITY), (float4)(-RG_INFINITY), inside);
+  *tf = select((float4)(-RG_INFINITY), (float4)(RG_INFINITY), inside);
+}
+
 RG_INLINE int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, float tmin, float tmax,
                             float4* t_enter, int4* child, uint4* count) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)node;
@@ -303,23 +310,10 @@ RG_INLINE int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, 
   float4 tnx = rg_slab_min(t0x, t1x), tfx = rg_slab_max(t0x, t1x);
   float4 tny = rg_slab_min(t0y, t1y), tfy = rg_slab_max(t0y, t1y);
   float4 tnz = rg_slab_min(t0z, t1z), tfz = rg_slab_max(t0z, t1z);
-  if (r->zero_mask) { /* rare: as rg_static_slab, lane by lane */
-    const float4 inf = (float4)(RG_INFINITY);
-    if (r->zero_mask & 1) {
-      int4 in = islessequal(lox, (float4)(r->org.x)) & islessequal((float4)(r->org.x), hix);
-      tnx = select(inf, -inf, in);
-      tfx = select(-inf, inf, in);
-    }
-    if (r->zero_mask & 2) {
-      int4 in = islessequal(loy, (float4)(r->org.y)) & islessequal((float4)(r->org.y), hiy);
-      tny = select(inf, -inf, in);
-      tfy = select(-inf, inf, in);
-    }
-    if (r->zero_mask & 4) {
-      int4 in = islessequal(loz, (float4)(r->org.z)) & islessequal((float4)(r->org.z), hiz);
-      tnz = select(inf, -inf, in);
-      tfz = select(-inf, inf, in);
-    }
+  if (r->zero_mask) { /* rare: rays exactly along an axis or a coordinate plane */
+    if (r->zero_mask & 1) rg_static_slab4(lox, hix, r->org.x, &tnx, &tfx);
+    if (r->zero_mask & 2) rg_static_slab4(loy, hiy, r->org.y, &tny, &tfy);
+    if (r->zero_mask & 4) rg_static_slab4(loz, hiz, r->org.z, &tnz, &tfz);
   }
   float4 t_near = rg_slab_max(rg_slab_max(tnx, tny), rg_slab_max(tnz, (float4)(tmin)));
   float4 t_far = rg_slab_min(rg_slab_min(rg_slab_min(tfx, tfy), tfz), (float4)(tmax)) * RG_SLAB_SCALE;
