@@ -7,10 +7,12 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 function(rg_fuzz_target name)
-  add_executable(${name} ${ARGN})
+  # The CPU run of the kernel headers is the tests' (support/cpu_reference.cpp, no gtest).
+  add_executable(${name} ${ARGN} ${PROJECT_SOURCE_DIR}/tests/support/cpu_reference.cpp)
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/core/src ${PROJECT_SOURCE_DIR}/kernels)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/core/src ${PROJECT_SOURCE_DIR}/kernels
+                                              ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(${name} PRIVATE rendergirl_core)
 endfunction()
 

@@ -4,7 +4,7 @@
 #include <rendergirl/error.h>
 #include <rendergirl/snapshot.h>
 
-#include "shared/rg_traverse.h"
+#include "support/cpu_reference.h"
 
 #include <cmath>
 #include <cstdio>
@@ -13,23 +13,6 @@
 
 namespace rg::fuzz {
 namespace {
-
-RgSceneView Views(const SceneSnapshot& s) {
-  RgSceneView v{};
-  v.top = s.topNodes.data();
-  v.bottom = s.bottomNodes.data();
-  v.top2 = s.topPairs.data();
-  v.bottom2 = s.bottomPairs.data();
-  v.bottom4 = s.bottomQuads.data();
-  v.tris = s.triangles.data();
-  v.meshes = s.meshes.data();
-  v.instances = s.instances.data();
-  v.top_count = s.TopCount();
-  v.mode = s.KernelMode();
-  v.top_cond = s.topCond;
-  v.top_extent = s.topExtent;
-  return v;
-}
 
 // Rays from outside the bounds at a few vertices and at the centre: the ones
 // that meet shared edges and vertices exactly, where modes could disagree.
@@ -153,11 +136,10 @@ void CheckTracing(const Scene& scene, std::span<const RgRay> extraRays) {
       // A refusal with a message is a valid answer to any input; nothing to trace then.
       return;
     }
-    const RgSceneView view = Views(snapshot);
-    std::vector<RgHit> hits;
-    for (const RgRay& r : rays) {
-      const RgHit h = rg_trace(&view, rg_make_float3(r.ox, r.oy, r.oz), rg_make_float3(r.dx, r.dy, r.dz), r.tmin,
-                               r.tmax, 0);
+    std::vector<RgHit> hits = test::CpuTrace(snapshot, rays);
+    for (size_t i = 0; i < hits.size(); ++i) {
+      const RgHit& h = hits[i];
+      const RgRay& r = rays[i];
       if (h.triangle != RG_INVALID_ID) {
         Require(h.triangle < triangleCount, "hit triangle id in range");
         Require(h.instance < scene.Instances().size(), "hit instance in range");
@@ -166,7 +148,6 @@ void CheckTracing(const Scene& scene, std::span<const RgRay> extraRays) {
       } else {
         Require(h.instance == RG_INVALID_ID, "a miss names no instance");
       }
-      hits.push_back(h);
     }
     if (first.empty()) {
       first = std::move(hits);
