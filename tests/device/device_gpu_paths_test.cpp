@@ -91,15 +91,13 @@ TEST(DeviceFrameReuse, RenderingIntoAFrameGivesTheSameBitsAndKeepsItsBuffers) {
   const float* storage = reused.rgba.data();
   renderer->Render(snap, camera, s, reused);
   EXPECT_EQ(reused.rgba.data(), storage) << "an image of the same size must reuse the frame's buffer";
-  for (const Frame* f : {&reused}) {
-    ASSERT_EQ(f->rgba.size(), fresh.rgba.size());
-    EXPECT_EQ(0, std::memcmp(f->rgba.data(), fresh.rgba.data(), fresh.rgba.size() * sizeof(float)));
-    EXPECT_EQ(f->depth.size(), fresh.depth.size());
-    EXPECT_EQ(0, std::memcmp(f->depth.data(), fresh.depth.data(), fresh.depth.size() * sizeof(float)));
-    EXPECT_EQ(f->object, fresh.object);
-    EXPECT_TRUE(f->normal.empty() && f->triangle.empty());
-    EXPECT_TRUE(f->complete);
-  }
+  ASSERT_EQ(reused.rgba.size(), fresh.rgba.size());
+  EXPECT_EQ(0, std::memcmp(reused.rgba.data(), fresh.rgba.data(), fresh.rgba.size() * sizeof(float)));
+  EXPECT_EQ(reused.depth.size(), fresh.depth.size());
+  EXPECT_EQ(0, std::memcmp(reused.depth.data(), fresh.depth.data(), fresh.depth.size() * sizeof(float)));
+  EXPECT_EQ(reused.object, fresh.object);
+  EXPECT_TRUE(reused.normal.empty() && reused.triangle.empty());
+  EXPECT_TRUE(reused.complete);
   double sum = 0.0;
   for (float v : fresh.rgba) sum += v;
   EXPECT_GT(sum, 0.0) << "the frame must not be black";

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 // The ordered layout (RgBvhPair) derived from the escape-index arrays.
 #include "bvh/bvh_builder.h"
-#include "support/box_checks.h"
+#include "support/bvh_checks.h"
 #include "support/test_meshes.h"
 
 #include <gtest/gtest.h>
@@ -55,8 +55,7 @@ TEST(BvhPairs, EveryTriangleReachedOnceThroughContainingBoxes) {
   test::MeshData mesh = test::Icosphere(4, 2.0f);
   BottomLevel level = BuildBottomLevel(mesh.vertices, mesh.triangles, 0, BlasSplit::Sah);
   std::vector<RgBvhPair> pairs = ToPairs(level.nodes, false);
-  size_t inner = 0;
-  for (const RgBvhNode& n : level.nodes) inner += n.payload == RG_INNER_NODE;
+  const size_t inner = test::InnerNodeCount(level.nodes);
   EXPECT_EQ(pairs.size(), inner) << "one pair per inner node";
   std::vector<int> seen(level.triangles.size(), 0);
   int maxDepth = 0;

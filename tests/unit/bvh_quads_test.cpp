@@ -2,7 +2,7 @@
 // The wide layout (RgBvhQuad) collapsed from the escape-index arrays: the same
 // leaves, boxes that contain what lies below them, a bounded walk.
 #include "bvh/bvh_builder.h"
-#include "support/box_checks.h"
+#include "support/bvh_checks.h"
 #include "support/test_meshes.h"
 
 #include <gtest/gtest.h>
@@ -91,8 +91,7 @@ void CheckCollapse(const BottomLevel& level) {
   EXPECT_LE(static_cast<uint32_t>(r.maxDepth), level.maxDepth);
   // Every quad but those whose children are all leaves is full: at most one
   // quad per binary inner node, and in practice about a third.
-  size_t inner = 0;
-  for (const RgBvhNode& n : level.nodes) inner += n.payload == RG_INNER_NODE;
+  const size_t inner = test::InnerNodeCount(level.nodes);
   EXPECT_LE(quads.size(), std::max<size_t>(inner, 1));
   EXPECT_EQ(r.children, quads.size() - 1 + BinaryLeaves(level.nodes).size());
 }
@@ -101,8 +100,7 @@ TEST(BvhQuads, SameLeavesAndContainingBoxesAsTheBinaryTree) {
   test::MeshData mesh = test::Icosphere(4, 2.0f);
   BottomLevel level = BuildBottomLevel(mesh.vertices, mesh.triangles, 0, BlasSplit::Sah);
   CheckCollapse(level);
-  size_t inner = 0;
-  for (const RgBvhNode& n : level.nodes) inner += n.payload == RG_INNER_NODE;
+  const size_t inner = test::InnerNodeCount(level.nodes);
   const std::vector<RgBvhQuad> quads = ToQuads(level.nodes);
   EXPECT_LT(quads.size(), inner * 2 / 3) << quads.size() << " quads for " << inner << " binary inner nodes";
 }
