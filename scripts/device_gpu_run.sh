@@ -27,6 +27,30 @@ export RG_TEST_SOURCE_DIR="$root" RENDERGIRL_CACHE_DIR="$root/.rgcache" RG_TEST_
 rg="$d/bin/rendergirl"
 { nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv; "$rg" devices; } 2>&1 | tee "$out/devices.txt"
 
+# One `rendergirl bench ARGS... --device gpu` row, built with NVIDIA's register
+# cap REGS (0: none), tagged maxrregcount and appended to FILE (stderr to FILE's .err).
+bench_capped() {  # REGS FILE ARGS...
+  local regs=$1 file=$2
+  shift 2
+  RENDERGIRL_NV_MAXRREGCOUNT=$regs "$rg" bench "$@" --device gpu 2>>"${file%.jsonl}.err" |
+    python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['maxrregcount']=$regs; print(json.dumps(r))" >>"$file"
+}
+
+# Medians of FILE's rows over each group sharing the KEY fields, one line a group.
+summarize() {  # LABEL FILE KEY...
+  python3 - "$@" <<'PY'
+import json, sys, statistics
+label, path, keys = sys.argv[1], sys.argv[2], sys.argv[3:]
+rows = [json.loads(l) for l in open(path)]
+for key in sorted({tuple(r.get(k) for k in keys) for r in rows}, key=str):
+    sel = [r for r in rows if tuple(r.get(k) for k in keys) == key]
+    m = lambda f: statistics.median(r[f] for r in sel)
+    print(f"{label} " + " ".join(f"{k}={v}" for k, v in zip(keys, key)) + f": kernels {m('kernel_ms_median'):.3f} ms, "
+          f"total {m('total_ms_median'):.3f} ms, {m('primary_rays_per_s')/1e9:.3f} G primary/s, "
+          f"{m('rays_per_s')/1e9:.3f} G all ({len(sel)} runs)")
+PY
+}
+
 if [[ "$what" == *tests* ]] || [ "$what" = all ]; then
   RG_TEST_DEVICE=gpu "$d/bin/rg_device_tests" --gtest_brief=1 >"$out/device_tests_gpu.log" 2>&1
   echo "device tests on GPU: rc=$?"; tail -3 "$out/device_tests_gpu.log"
@@ -159,22 +183,12 @@ if [[ "$what" == *occupancy* ]]; then
       for size in "1920 1080" "3840 2160"; do
         set -- $size
         for mode in "--trace-only" "--light sun:-0.3,-1,-0.2"; do
-          RENDERGIRL_NV_MAXRREGCOUNT=$regs "$rg" bench "$sponza" $cam --width "$1" --height "$2" --bvh ordered --device gpu \
-            --repeat 7 $mode 2>>"$out/occupancy.err" |
-            python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['maxrregcount']=$regs; print(json.dumps(r))" >>"$occ"
+          bench_capped $regs "$occ" "$sponza" $cam --width "$1" --height "$2" --bvh ordered --repeat 7 $mode
         done
       done
     done
   done
-  python3 - "$occ" <<'PY'
-import json, sys, statistics
-rows = [json.loads(l) for l in open(sys.argv[1])]
-for key in sorted({(r['trace_only'], r['width'], r['height'], r['maxrregcount']) for r in rows}):
-    sel = [r for r in rows if (r['trace_only'], r['width'], r['height'], r['maxrregcount']) == key]
-    k = statistics.median(r['kernel_ms_median'] for r in sel)
-    print(f"occupancy trace_only={key[0]} {key[1]}x{key[2]} maxrregcount={key[3] or 'none'}: kernels {k:.3f} ms, "
-          f"{statistics.median(r['primary_rays_per_s'] for r in sel)/1e9:.3f} G primary/s ({len(sel)} runs)")
-PY
+  summarize occupancy "$occ" trace_only width height maxrregcount
 fi
 
 if [[ "$what" == *wide* ]]; then
@@ -190,23 +204,12 @@ if [[ "$what" == *wide* ]]; then
         for cfg in "ordered --trace-only" "wide --trace-only" "sah --trace-only" "ordered --light sun:-0.3,-1,-0.2" \
                    "wide --light sun:-0.3,-1,-0.2"; do
           set -- $size $cfg; w=$1 h=$2 bvh=$3; shift 3
-          RENDERGIRL_NV_MAXRREGCOUNT=$regs "$rg" bench "$sponza" $cam --width $w --height $h --bvh $bvh --device gpu \
-            --repeat 7 "$@" 2>>"$out/wide.err" |
-            python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['maxrregcount']=$regs; print(json.dumps(r))" >>"$wide"
+          bench_capped $regs "$wide" "$sponza" $cam --width $w --height $h --bvh $bvh --repeat 7 "$@"
         done
       done
     done
   done
-  python3 - "$wide" <<'PY'
-import json, sys, statistics
-rows = [json.loads(l) for l in open(sys.argv[1])]
-for key in sorted({(r['trace_only'], r['bvh'], r['width'], r['height'], r['maxrregcount']) for r in rows}):
-    sel = [r for r in rows if (r['trace_only'], r['bvh'], r['width'], r['height'], r['maxrregcount']) == key]
-    m = lambda k: statistics.median(r[k] for r in sel)
-    print(f"wide trace_only={key[0]} {key[1]:7s} {key[2]}x{key[3]} maxrregcount={key[4] or 'none'}: kernels "
-          f"{m('kernel_ms_median'):.3f} ms, total {m('total_ms_median'):.3f} ms, {m('primary_rays_per_s')/1e9:.3f} G primary/s, "
-          f"{m('rays_per_s')/1e9:.3f} G all ({len(sel)} runs)")
-PY
+  summarize wide "$wide" trace_only bvh width height maxrregcount
   tcam="--camera-pos -152.4,215,25.4 --camera-target -69.8,171.2,-10.2 --fov 43.6"
   for bvh in ordered wide; do  # tinybvh's view (see peer)
     for regs in 0 72; do
