@@ -6,6 +6,7 @@
 #include "device/cl_handle.h"
 #include "device/program.h"
 #include "render/band_queue.h"
+#include "render/program_options.h"
 #include "shared/rg_probe.h"
 
 #include <fmt/format.h>
@@ -117,8 +118,16 @@ struct DeviceSlot {
   cl::SubDevice subDevice;  // set when ref.device is a sub-device; outlives the context
   cl::Context context;
   cl::Queue queue;
-  cl::Program program;
-  cl::Kernel render, aov, traceCamera, traceRays, probe, resolve;
+  // The scene kernels of one program. Kernel modes whose build options differ
+  // (NVIDIA's register cap, program_options.h) get a program each, built the
+  // first time a scene of that mode is traced.
+  struct Kernels {
+    std::string options;
+    cl::Program program;
+    cl::Kernel render, aov, traceCamera, traceRays;
+  };
+  std::vector<std::unique_ptr<Kernels>> programs;  // programs[0]: the one Open builds
+  cl::Kernel probe, resolve;                       // from programs[0]
 
   bool fromCache = false;
   uint64_t memoryLimit = 0;  // SetMemoryLimit; 0 = as reported
@@ -134,11 +143,36 @@ struct DeviceSlot {
     bool valid = false;
   } scene;
 
-  cl::Kernel MakeKernel(const char* name) {
+  static cl::Kernel MakeKernel(const cl::Program& program, const char* name) {
     cl_int err = CL_SUCCESS;
     cl::Kernel k(clCreateKernel(program.Get(), name, &err));
     cl::Check(err, "clCreateKernel");
     return k;
+  }
+
+  // Builds (or takes from the program cache) the program for `options`.
+  Kernels& BuildKernels(const std::string& options) {
+    auto built = cl::BuildProgram(context.Get(), ref.device, ref.platform, cl::LoadKernelSource("rg_render.cl"), options);
+    auto k = std::make_unique<Kernels>();
+    k->options = options;
+    k->program = std::move(built.program);
+    k->render = MakeKernel(k->program, "rg_render_pass");
+    k->aov = MakeKernel(k->program, "rg_aov");
+    k->traceCamera = MakeKernel(k->program, "rg_trace_camera");
+    k->traceRays = MakeKernel(k->program, "rg_trace_rays");
+    if (programs.empty()) fromCache = built.fromCache;
+    LogInfo("device [{}] {} ({}), kernels {} in {:.0f} ms ({})", info.index, info.name, info.platform,
+            built.fromCache ? "from cache" : "compiled", built.buildMs, options);
+    programs.push_back(std::move(k));
+    return *programs.back();
+  }
+
+  // The kernels for the uploaded scene's mode.
+  Kernels& K() {
+    const std::string options = KernelBuildOptions(info, scene.mode);
+    for (auto& k : programs)
+      if (k->options == options) return *k;
+    return BuildKernels(options);
   }
 
   static uint64_t Capped(uint64_t reported, uint64_t limit) {
@@ -327,56 +361,11 @@ struct DeviceSlot {
     cl::Check(err, "clCreateContext");
     queue = cl::Queue(clCreateCommandQueue(context.Get(), ref.device, CL_QUEUE_PROFILING_ENABLE, &err));
     cl::Check(err, "clCreateCommandQueue");
-    std::string source = cl::LoadKernelSource("rg_render.cl");
-    // Nodes and triangles in 16-byte loads (kernels/shared/rg_traverse.h):
-    // 11% faster on GPUs, and on PoCL with its cbs work-group method no slower
-    // (field reads won only under its loop vectoriser). RENDERGIRL_VECTOR_LOADS=0
-    // reads field by field, for comparisons.
-    std::string options = "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt";
-    bool vectorLoads = true;
-    if (const char* e = std::getenv("RENDERGIRL_VECTOR_LOADS"); e && *e) vectorLoads = std::string(e) != "0";
-    if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
-    // NVIDIA's compiler gives the trace kernel about 88 registers, a third of an
-    // SM's threads; capped at 72 it ran 10% faster trace-only on an H100
-    // (docs/PERFORMANCE.md). The shading kernel (128 registers) has not been
-    // measured under a cap, so the cap is opt-in: RENDERGIRL_NV_MAXRREGCOUNT=72.
-    if (info.platform.find("NVIDIA") != std::string::npos) {
-      if (const char* e = std::getenv("RENDERGIRL_NV_MAXRREGCOUNT"); e && *e && std::string(e) != "0")
-        options += std::string(" -cl-nv-maxrregcount=") + e;
-    }
-    // On CPUs fmin/fmax cost a compare and a blend each for their NaN rule;
-    // the slab tests, which never see a NaN, take plain min/max there
-    // (RG_FAST_MINMAX, kernels/shared/rg_compat.h): the wide walk ran 6% faster
-    // on PoCL. GPUs have a one-instruction fmin. RENDERGIRL_CPU_TUNING=0 leaves
-    // it out, for comparisons. (Forcing the walks inline as well measured no
-    // faster and made PoCL's first compile 7.6 s instead of 2 s.)
-    if (info.type == "cpu") {
-      bool tuning = true;
-      if (const char* e = std::getenv("RENDERGIRL_CPU_TUNING"); e && *e) tuning = std::string(e) != "0";
-      if (tuning) options += " -DRG_FAST_MINMAX=1";
-    }
-    // The compiled program depends on PoCL's work-group method (see device.cpp):
-    // name it in the options, so the program cache keeps the two apart.
-    if (info.platform.find("Portable Computing Language") != std::string::npos) {
-      std::string method = "default";
-      if (const char* e = std::getenv("POCL_WORK_GROUP_METHOD"); e && *e) method = e;
-      for (char& c : method)
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      options += " -DRG_POCL_WORK_GROUP_" + method;
-    }
-    // Development and benchmark switches of the kernels (e.g. -DRG_COUNT_STEPS).
-    if (const char* e = std::getenv("RENDERGIRL_KERNEL_DEFINES"); e && *e) options += std::string(" ") + e;
-    auto built = cl::BuildProgram(context.Get(), ref.device, ref.platform, source, options);
-    program = std::move(built.program);
-    fromCache = built.fromCache;
-    render = MakeKernel("rg_render_pass");
-    aov = MakeKernel("rg_aov");
-    traceCamera = MakeKernel("rg_trace_camera");
-    traceRays = MakeKernel("rg_trace_rays");
-    probe = MakeKernel("rg_probe");
-    resolve = MakeKernel("rg_resolve");
-    LogInfo("device [{}] {} ({}), kernels {} in {:.0f} ms", info.index, info.name, info.platform,
-            built.fromCache ? "from cache" : "compiled", built.buildMs);
+    // The program of the sah, ordered and paper modes; a mode built with other
+    // options (the wide mode on NVIDIA) compiles its own on first use (K()).
+    Kernels& first = BuildKernels(KernelBuildOptions(info, RG_BVH_SAH));
+    probe = MakeKernel(first.program, "rg_probe");
+    resolve = MakeKernel(first.program, "rg_resolve");
   }
 };
 
@@ -541,6 +530,7 @@ Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, c
     const bool wantAov = settings.aovs != kAovNone;
     uint64_t frameBytes = pixels * 16 + (wantAov ? pixels * (4 + 16 + 4 + 4) : 0);
     stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16);
+    DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
 
     cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
     d.Fill(accum.Get(), pixels * 16);
@@ -593,11 +583,11 @@ Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, c
       cl::Memory normal = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 16);
       cl::Memory object = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
       cl::Memory triangle = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
-      cl_uint arg = d.SetSceneArgs(d.aov.Get(), params, true);
-      for (cl_mem m : {depth.Get(), normal.Get(), object.Get(), triangle.Get()}) d.SetArg(d.aov.Get(), arg++, m);
+      cl_uint arg = d.SetSceneArgs(kern.aov.Get(), params, true);
+      for (cl_mem m : {depth.Get(), normal.Get(), object.Get(), triangle.Get()}) d.SetArg(kern.aov.Get(), arg++, m);
       for (uint32_t y0 = 0; y0 < h && !cancelled;) {
         uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
-        runBand(d.aov.Get(), y0, n);
+        runBand(kern.aov.Get(), y0, n);
         y0 += n;
         doneWork += static_cast<double>(n) * w;
         report();
@@ -621,15 +611,15 @@ Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, c
       if (!(settings.aovs & kAovTriangle)) frame.triangle.clear();
     }
 
-    cl_uint arg = d.SetSceneArgs(d.render.Get(), params, true);
+    cl_uint arg = d.SetSceneArgs(kern.render.Get(), params, true);
     cl_mem accumMem = accum.Get(), counterMem = counters.Get();
-    d.SetArg(d.render.Get(), arg++, accumMem);
-    d.SetArg(d.render.Get(), arg, counterMem);
+    d.SetArg(kern.render.Get(), arg++, accumMem);
+    d.SetArg(kern.render.Get(), arg, counterMem);
     for (uint32_t s = 0; s < settings.spp && !cancelled; ++s) {
       params.sample = s;
       for (uint32_t y0 = 0; y0 < h && !cancelled;) {
         uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
-        runBand(d.render.Get(), y0, n);
+        runBand(kern.render.Get(), y0, n);
         if (settings.countRays) {  // per launch, so 32-bit device counters never wrap
           uint32_t c[4] = {0, 0, 0, 0};
           d.Read(counterMem, 16, c);
@@ -754,6 +744,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
     std::optional<Band> band;
     try {
       res.stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16);
+      DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
       cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
       d.Fill(accum.Get(), pixels * 16);
       cl::Memory counters = d.CreateBuffer(CL_MEM_READ_WRITE, 16);
@@ -766,13 +757,13 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
         normal = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 16);
         object = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
         triangle = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
-        cl_uint arg = d.SetSceneArgs(d.aov.Get(), params, true);
-        for (cl_mem m : {depth.Get(), normal.Get(), object.Get(), triangle.Get()}) d.SetArg(d.aov.Get(), arg++, m);
+        cl_uint arg = d.SetSceneArgs(kern.aov.Get(), params, true);
+        for (cl_mem m : {depth.Get(), normal.Get(), object.Get(), triangle.Get()}) d.SetArg(kern.aov.Get(), arg++, m);
       }
-      cl_uint arg = d.SetSceneArgs(d.render.Get(), params, true);
+      cl_uint arg = d.SetSceneArgs(kern.render.Get(), params, true);
       cl_mem accumMem = accum.Get(), counterMem = counters.Get();
-      d.SetArg(d.render.Get(), arg++, accumMem);
-      d.SetArg(d.render.Get(), arg, counterMem);
+      d.SetArg(kern.render.Get(), arg++, accumMem);
+      d.SetArg(kern.render.Get(), arg, counterMem);
       std::vector<float> n4;
       while ((band = queue.Take(static_cast<int>(q)))) {
         const Band b = *band;
@@ -787,7 +778,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
           queue.AddWork(static_cast<int>(q), count);
         };
         if (wantAov) {
-          launch(d.aov.Get());
+          launch(kern.aov.Get());
           auto readStart = Clock::now();
           if (settings.aovs & kAovDepth) d.Read(depth.Get(), count * 4, frame.depth.data() + first, first * 4);
           if (settings.aovs & kAovNormal) {
@@ -805,7 +796,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
         uint32_t samples = 0;
         while (samples < spp) {
           params.sample = samples;
-          launch(d.render.Get());
+          launch(kern.render.Get());
           ++samples;
           res.stats.samples += count;
           if (settings.countRays) {  // per launch, so 32-bit device counters never wrap
@@ -928,6 +919,7 @@ std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<cons
     std::vector<RgHit> hits(rays.size());
     if (rays.empty()) return hits;
     d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit));
+    DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
     cl::Memory rayBuf = d.CreateBuffer(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data());
     cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, hits.size() * sizeof(RgHit));
     RgRenderParams p{};
@@ -936,7 +928,7 @@ std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<cons
     p.instance_count = d.scene.instanceCount;
     p.top_cond = d.scene.topCond;
     p.top_extent = d.scene.topExtent;
-    cl_kernel k = d.traceRays.Get();
+    cl_kernel k = kern.traceRays.Get();
     cl_uint arg = d.SetSceneArgs(k, p, false);
     cl_mem rb = rayBuf.Get(), hb = hitBuf.Get();
     cl_uint count = static_cast<cl_uint>(rays.size()), any = anyHit ? 1u : 0u;
@@ -958,9 +950,10 @@ std::vector<double> Renderer::TimeTraceOnly(const SceneSnapshot& snapshot, const
     DeviceSlot& d = m_impl->First();
     const size_t pixels = static_cast<size_t>(settings.width) * settings.height;
     d.UploadScene(snapshot, pixels * sizeof(RgHit), pixels * sizeof(RgHit));
+    DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
     cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * sizeof(RgHit));
     RgRenderParams p = d.BaseParams(cam, settings);
-    cl_kernel k = d.traceCamera.Get();
+    cl_kernel k = kern.traceCamera.Get();
     cl_uint arg = d.SetSceneArgs(k, p, false);
     cl_mem hb = hitBuf.Get();
     d.SetArg(k, arg, hb);

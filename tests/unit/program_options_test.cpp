@@ -1,0 +1,116 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+// The kernel program's build options per device and BVH mode: NVIDIA's
+// register cap (on for the two-child walks, off for the wide one, overridden
+// by RENDERGIRL_NV_MAXRREGCOUNT), the CPU and PoCL switches, and which modes
+// share a program.
+#include <rendergirl/error.h>
+
+#include "render/program_options.h"
+#include "shared/rg_types.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+
+namespace rg {
+namespace {
+
+DeviceInfo Nvidia() {
+  DeviceInfo d;
+  d.platform = "NVIDIA CUDA";
+  d.name = "NVIDIA H100 80GB HBM3";
+  d.type = "gpu";
+  return d;
+}
+
+DeviceInfo Pocl() {
+  DeviceInfo d;
+  d.platform = "Portable Computing Language";
+  d.name = "cpu-x86-64";
+  d.type = "cpu";
+  return d;
+}
+
+// Sets (or with nullptr unsets) one variable for the test's lifetime.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : m_name(name) {
+    if (const char* old = std::getenv(name)) m_old = old, m_had = true;
+    if (value) setenv(name, value, 1);
+    else unsetenv(name);
+  }
+  ~ScopedEnv() {
+    if (m_had) setenv(m_name.c_str(), m_old.c_str(), 1);
+    else unsetenv(m_name.c_str());
+  }
+
+ private:
+  std::string m_name, m_old;
+  bool m_had = false;
+};
+
+bool Has(const std::string& options, const std::string& part) { return options.find(part) != std::string::npos; }
+
+TEST(ProgramOptions, NvidiaCapsTwoChildWalksAndNotTheWideOne) {
+  ScopedEnv env("RENDERGIRL_NV_MAXRREGCOUNT", nullptr);
+  for (uint32_t mode : {RG_BVH_SAH, RG_BVH_ORDERED, RG_BVH_PAPER}) {
+    EXPECT_EQ(NvRegisterCap(Nvidia(), mode), 72u) << mode;
+    EXPECT_TRUE(Has(KernelBuildOptions(Nvidia(), mode), " -cl-nv-maxrregcount=72")) << mode;
+  }
+  EXPECT_EQ(NvRegisterCap(Nvidia(), RG_BVH_WIDE), 0u);
+  EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), "maxrregcount"));
+  // So on NVIDIA the wide mode gets a program of its own, the others share one.
+  EXPECT_NE(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), KernelBuildOptions(Nvidia(), RG_BVH_SAH));
+  EXPECT_EQ(KernelBuildOptions(Nvidia(), RG_BVH_ORDERED), KernelBuildOptions(Nvidia(), RG_BVH_SAH));
+}
+
+TEST(ProgramOptions, TheVariableSetsTheCapForEveryMode) {
+  {
+    ScopedEnv env("RENDERGIRL_NV_MAXRREGCOUNT", "0");
+    for (uint32_t mode : {RG_BVH_SAH, RG_BVH_ORDERED, RG_BVH_WIDE, RG_BVH_PAPER})
+      EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), mode), "maxrregcount")) << mode;
+  }
+  {
+    ScopedEnv env("RENDERGIRL_NV_MAXRREGCOUNT", "96");
+    EXPECT_EQ(NvRegisterCap(Nvidia(), RG_BVH_WIDE), 96u);
+    EXPECT_TRUE(Has(KernelBuildOptions(Nvidia(), RG_BVH_ORDERED), " -cl-nv-maxrregcount=96"));
+  }
+}
+
+TEST(ProgramOptions, ANonNumericCapIsAClearError) {
+  for (const char* bad : {"lots", "72x", "-1", "300"}) {
+    ScopedEnv env("RENDERGIRL_NV_MAXRREGCOUNT", bad);
+    try {
+      KernelBuildOptions(Nvidia(), RG_BVH_SAH);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_TRUE(Has(e.what(), std::string("RENDERGIRL_NV_MAXRREGCOUNT=") + bad)) << e.what();
+    }
+  }
+}
+
+TEST(ProgramOptions, OtherPlatformsNeverGetTheCapAndShareOneProgram) {
+  ScopedEnv env("RENDERGIRL_NV_MAXRREGCOUNT", "64");
+  for (uint32_t mode : {RG_BVH_SAH, RG_BVH_ORDERED, RG_BVH_WIDE, RG_BVH_PAPER}) {
+    EXPECT_EQ(NvRegisterCap(Pocl(), mode), 0u);
+    EXPECT_EQ(KernelBuildOptions(Pocl(), mode), KernelBuildOptions(Pocl(), RG_BVH_SAH));
+  }
+}
+
+TEST(ProgramOptions, CpuAndPoclSwitches) {
+  ScopedEnv tuning("RENDERGIRL_CPU_TUNING", nullptr);
+  ScopedEnv loads("RENDERGIRL_VECTOR_LOADS", nullptr);
+  ScopedEnv method("POCL_WORK_GROUP_METHOD", "cbs");
+  const std::string pocl = KernelBuildOptions(Pocl(), RG_BVH_WIDE);
+  EXPECT_TRUE(Has(pocl, "-DRG_FAST_MINMAX=1"));
+  EXPECT_TRUE(Has(pocl, "-DRG_VECTOR_LOADS=1"));
+  EXPECT_TRUE(Has(pocl, "-DRG_POCL_WORK_GROUP_cbs"));
+  EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), "RG_FAST_MINMAX"));
+  EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), "RG_POCL_WORK_GROUP"));
+  ScopedEnv off("RENDERGIRL_CPU_TUNING", "0");
+  EXPECT_FALSE(Has(KernelBuildOptions(Pocl(), RG_BVH_WIDE), "RG_FAST_MINMAX"));
+}
+
+}  // namespace
+}  // namespace rg
