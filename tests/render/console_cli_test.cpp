@@ -191,6 +191,10 @@ TEST(ConsoleCli, NoOpenClPlatformIsAClearError) {
   std::string empty = test::TempDir("cli_no_icd");
   std::string env = "OCL_ICD_VENDORS='" + empty + "' OPENCL_VENDOR_PATH='" + empty + "'";
   Result devices = RunConsole("devices", env);
+  // Some hosts' OpenCL (a loader that ignores these variables, or PoCL built
+  // as libOpenCL itself) still lists devices: nothing to check there.
+  if (devices.code == 0 && devices.out.rfind("0: ", 0) == 0)
+    GTEST_SKIP() << "this host's OpenCL loader ignores OCL_ICD_VENDORS: " << FirstLine(devices.out);
   EXPECT_EQ(devices.code, 1);
   EXPECT_NE(FirstLine(devices.err).find("no OpenCL platform"), std::string::npos) << devices.err;
   Result render = RunConsole("render " + Cornell() + " -o /tmp/x.png --width 8 --height 8", env);
