@@ -42,6 +42,17 @@ typedef struct RgSceneView {
   float top_extent;
 } RgSceneView;
 
+/* The scene's BVH mode. A program built for one mode (-DRG_KERNEL_MODE=m,
+ * which the host passes on GPUs: core/src/render/program_options.cpp) has it
+ * as a constant, so the other modes' walks, and the registers they would
+ * hold, are left out of its kernels; the host never gives such a program a
+ * scene of another mode. */
+#ifdef RG_KERNEL_MODE
+#define RG_SCENE_MODE(s) ((rg_uint)(RG_KERNEL_MODE))
+#else
+#define RG_SCENE_MODE(s) ((s)->mode)
+#endif
+
 /* How much the top level's world boxes grow for one ray. A transformed
  * instance's hits are found on the ray moved into object space, whose origin
  * and direction round there by about eps * cond * (|org| + |instance origin|
@@ -404,7 +415,7 @@ RG_INLINE int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 
       object_ray = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
     int merged = (inst->flags & RG_INSTANCE_MERGED) != 0u;
     const RgMesh mesh = s->meshes[inst->mesh];
-    if (s->mode == RG_BVH_WIDE ? rg_trace_bottom_wide(s, &object_ray, mesh, k, merged, tmin, any_hit, hit)
+    if (RG_SCENE_MODE(s) == RG_BVH_WIDE ? rg_trace_bottom_wide(s, &object_ray, mesh, k, merged, tmin, any_hit, hit)
                                : rg_trace_bottom_ordered(s, &object_ray, mesh, k, merged, tmin, any_hit, hit))
       return 1;
   }
@@ -455,7 +466,7 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
    * far distance and on the best t) widen only non-negative distances, so a
    * negative tmin (or a NaN one) counts as 0 and every mode culls alike. */
   tmin = rg_fmax(tmin, 0.0f);
-  if (s->mode == RG_BVH_ORDERED || s->mode == RG_BVH_WIDE) return rg_trace_ordered(s, org, dir, tmin, tmax, any_hit);
+  if (RG_SCENE_MODE(s) == RG_BVH_ORDERED || RG_SCENE_MODE(s) == RG_BVH_WIDE) return rg_trace_ordered(s, org, dir, tmin, tmax, any_hit);
   RgHit hit = rg_miss();
   hit.t = tmax;
   RgRayPre world = rg_ray_prepare(org, dir);
@@ -479,7 +490,7 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
     if ((inst->flags & RG_INSTANCE_IDENTITY) == 0u)
       object_ray = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
     RgMesh mesh = s->meshes[inst->mesh];
-    if (s->mode == RG_BVH_PAPER) {
+    if (RG_SCENE_MODE(s) == RG_BVH_PAPER) {
       if (rg_test_triangles(s, &object_ray, mesh.tri_offset, mesh.tri_count, instance, 0, tmin, any_hit, &hit))
         return hit;
     } else {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 // Kernels built with RG_VECTOR_LOADS (nodes and triangles in 16-byte loads,
-// the default) against field reads, and frames rendered into a caller's
+// the default) against field reads, a program per BVH mode against one for
+// all, and frames rendered into a caller's
 // Frame against fresh ones: each must give the same bits as the other path,
 // so both are run here, on whatever device this host has.
 #include <rendergirl/defaults.h>
@@ -70,6 +71,13 @@ TEST(DeviceCpuTuning, SameHitsWithPlainMinMax) {
   // both runs build the same program, and must agree all the more.
   RG_REQUIRE_RENDERER(shared);
   ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_CPU_TUNING", "the CPU tuning changed hits");
+}
+
+TEST(DeviceKernelPerMode, SameHitsAsTheProgramWithEveryMode) {
+  // GPUs build a program per BVH mode (RG_KERNEL_MODE), CPUs one for all: both
+  // are run here on this host's device, one renderer switching between modes.
+  RG_REQUIRE_RENDERER(shared);
+  ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_KERNEL_PER_MODE", "a program per mode traced different hits");
 }
 
 TEST(DeviceFrameReuse, RenderingIntoAFrameGivesTheSameBitsAndKeepsItsBuffers) {

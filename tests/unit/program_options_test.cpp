@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
-// The kernel program's build options per device and BVH mode: NVIDIA's
-// register cap (on for the two-child walks, off for the wide one, overridden
-// by RENDERGIRL_NV_MAXRREGCOUNT), the CPU and PoCL switches, and which modes
+// The kernel program's build options per device and BVH mode: a program per
+// mode on GPUs, NVIDIA's register cap per mode (overridden by
+// RENDERGIRL_NV_MAXRREGCOUNT), the CPU and PoCL switches, and which modes
 // share a program.
 #include <rendergirl/error.h>
 
@@ -52,17 +52,32 @@ class ScopedEnv {
 
 bool Has(const std::string& options, const std::string& part) { return options.find(part) != std::string::npos; }
 
-TEST(ProgramOptions, NvidiaCapsTwoChildWalksAndNotTheWideOne) {
+TEST(ProgramOptions, NvidiaCapsTwoChildWalksAt72AndTheWideOneAt88) {
   ScopedEnv env("RENDERGIRL_NV_MAXRREGCOUNT", nullptr);
   for (uint32_t mode : {RG_BVH_SAH, RG_BVH_ORDERED, RG_BVH_PAPER}) {
     EXPECT_EQ(NvRegisterCap(Nvidia(), mode), 72u) << mode;
     EXPECT_TRUE(Has(KernelBuildOptions(Nvidia(), mode), " -cl-nv-maxrregcount=72")) << mode;
   }
-  EXPECT_EQ(NvRegisterCap(Nvidia(), RG_BVH_WIDE), 0u);
-  EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), "maxrregcount"));
-  // So on NVIDIA the wide mode gets a program of its own, the others share one.
-  EXPECT_NE(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), KernelBuildOptions(Nvidia(), RG_BVH_SAH));
-  EXPECT_EQ(KernelBuildOptions(Nvidia(), RG_BVH_ORDERED), KernelBuildOptions(Nvidia(), RG_BVH_SAH));
+  EXPECT_EQ(NvRegisterCap(Nvidia(), RG_BVH_WIDE), 88u);
+  EXPECT_TRUE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), " -cl-nv-maxrregcount=88"));
+}
+
+TEST(ProgramOptions, GpusGetAProgramPerModeCpusOneForAll) {
+  ScopedEnv env("RENDERGIRL_KERNEL_PER_MODE", nullptr);
+  const uint32_t modes[] = {RG_BVH_PAPER, RG_BVH_SAH, RG_BVH_ORDERED, RG_BVH_WIDE};
+  for (uint32_t a : modes) {
+    EXPECT_TRUE(Has(KernelBuildOptions(Nvidia(), a), " -DRG_KERNEL_MODE=" + std::to_string(a))) << a;
+    EXPECT_FALSE(Has(KernelBuildOptions(Pocl(), a), "RG_KERNEL_MODE")) << a;
+    for (uint32_t b : modes) {
+      if (a != b) {
+        EXPECT_NE(KernelBuildOptions(Nvidia(), a), KernelBuildOptions(Nvidia(), b)) << a << " " << b;
+      }
+    }
+  }
+  ScopedEnv on("RENDERGIRL_KERNEL_PER_MODE", "1");
+  EXPECT_TRUE(Has(KernelBuildOptions(Pocl(), RG_BVH_WIDE), " -DRG_KERNEL_MODE=3"));
+  ScopedEnv off("RENDERGIRL_KERNEL_PER_MODE", "0");
+  EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), "RG_KERNEL_MODE"));
 }
 
 TEST(ProgramOptions, TheVariableSetsTheCapForEveryMode) {
@@ -92,6 +107,7 @@ TEST(ProgramOptions, ANonNumericCapIsAClearError) {
 
 TEST(ProgramOptions, OtherPlatformsNeverGetTheCapAndShareOneProgram) {
   ScopedEnv env("RENDERGIRL_NV_MAXRREGCOUNT", "64");
+  ScopedEnv perMode("RENDERGIRL_KERNEL_PER_MODE", nullptr);
   for (uint32_t mode : {RG_BVH_SAH, RG_BVH_ORDERED, RG_BVH_WIDE, RG_BVH_PAPER}) {
     EXPECT_EQ(NvRegisterCap(Pocl(), mode), 0u);
     EXPECT_EQ(KernelBuildOptions(Pocl(), mode), KernelBuildOptions(Pocl(), RG_BVH_SAH));

@@ -24,6 +24,11 @@ bool IsNvidia(const DeviceInfo& info) { return info.platform.find("NVIDIA") != s
 
 }  // namespace
 
+bool KernelPerMode(const DeviceInfo& info) {
+  if (const char* e = Env("RENDERGIRL_KERNEL_PER_MODE")) return std::string(e) != "0";
+  return info.type == "gpu";
+}
+
 uint32_t NvRegisterCap(const DeviceInfo& info, uint32_t kernelMode) {
   if (!IsNvidia(info)) return 0;
   if (const char* e = Env("RENDERGIRL_NV_MAXRREGCOUNT")) {
@@ -33,7 +38,7 @@ uint32_t NvRegisterCap(const DeviceInfo& info, uint32_t kernelMode) {
       throw Error(fmt::format("RENDERGIRL_NV_MAXRREGCOUNT={} is not a register count (0 to 255)", e));
     return static_cast<uint32_t>(v);
   }
-  return kernelMode == RG_BVH_WIDE ? 0u : 72u;
+  return kernelMode == RG_BVH_WIDE ? 88u : 72u;
 }
 
 std::string KernelBuildOptions(const DeviceInfo& info, uint32_t kernelMode) {
@@ -45,6 +50,12 @@ std::string KernelBuildOptions(const DeviceInfo& info, uint32_t kernelMode) {
   bool vectorLoads = true;
   if (const char* e = Env("RENDERGIRL_VECTOR_LOADS")) vectorLoads = std::string(e) != "0";
   if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
+  // GPUs get a program per BVH mode, holding only that mode's walk
+  // (RG_KERNEL_MODE, kernels/shared/rg_traverse.h): registers are allocated per
+  // kernel, and with every walk in one kernel the wide walk's raised them for
+  // all (rg_trace_camera 115 registers and a 2 KB stack frame on sm_90).
+  // RENDERGIRL_KERNEL_PER_MODE=1/0 turns it on/off on any device.
+  if (KernelPerMode(info)) options += " -DRG_KERNEL_MODE=" + std::to_string(kernelMode);
   if (const uint32_t cap = NvRegisterCap(info, kernelMode)) options += " -cl-nv-maxrregcount=" + std::to_string(cap);
   // On CPUs fmin/fmax cost a compare and a blend each for their NaN rule;
   // the slab tests, which never see a NaN, take plain min/max there

@@ -11,10 +11,14 @@
 
 namespace rg {
 
+/// Whether `info` gets a program per BVH mode, each holding only its mode's
+/// walk: GPUs, unless RENDERGIRL_KERNEL_PER_MODE says otherwise (1/0).
+bool KernelPerMode(const DeviceInfo& info);
+
 /// NVIDIA's register cap for the kernels of one kernel mode (RG_BVH_*): 0 for
-/// none. The ordered, sah and paper walks run fastest capped at 72 registers
-/// on an H100 (trace-only and shaded, docs/PERFORMANCE.md); the wide walk
-/// spills under that cap and halves its speed, so it runs uncapped.
+/// none. On an H100 the ordered, sah and paper walks ran fastest capped at 72
+/// registers and the wide walk at 88, which spills under 72 and halves its
+/// speed there (trace-only and shaded, docs/PERFORMANCE.md).
 /// RENDERGIRL_NV_MAXRREGCOUNT=N sets N for every mode (0: no cap anywhere).
 /// Always 0 on other platforms.
 uint32_t NvRegisterCap(const DeviceInfo& info, uint32_t kernelMode);
