@@ -10,10 +10,24 @@
 RG_INLINE rg_float3 rg_camera_direction(const RgCamera* c, float sx, float sy) {
   float ndc_x = 2.0f * sx / (float)c->width - 1.0f;
   float ndc_y = 1.0f - 2.0f * sy / (float)c->height;
+#ifdef __OPENCL_VERSION__
+  /* The same operations in the same order as below, in four lanes whose
+   * fourth is 0. An OpenCL float3 is four lanes with the fourth undefined: in
+   * the float3 form PoCL left whatever the register held there, often bits
+   * that read as a denormal, and x86 takes a microcode assist for each
+   * multiply by one, every ray (Sponza 640 x 480 trace-only on PoCL: 20.4 ms
+   * against about 12 with the lane zeroed, docs/PERFORMANCE.md). */
+  float4 d = (float4)(c->fx, c->fy, c->fz, 0.0f) + (float4)(c->rx, c->ry, c->rz, 0.0f) * ndc_x +
+             (float4)(c->ux, c->uy, c->uz, 0.0f) * ndc_y;
+  float len = sqrt(d.x * d.x + d.y * d.y + d.z * d.z); /* rg_length's sum, in its order */
+  if (len > 0.0f) d = d * (1.0f / len);                /* rg_normalize3 */
+  return d.xyz;
+#else
   rg_float3 f = rg_make_float3(c->fx, c->fy, c->fz);
   rg_float3 r = rg_make_float3(c->rx, c->ry, c->rz);
   rg_float3 u = rg_make_float3(c->ux, c->uy, c->uz);
   return rg_normalize3(f + r * ndc_x + u * ndc_y);
+#endif
 }
 
 RG_INLINE RgRay rg_camera_ray(const RgCamera* c, float sx, float sy) {
