@@ -16,21 +16,15 @@
 namespace rg {
 namespace {
 
-DeviceInfo Nvidia() {
+DeviceInfo Device(const char* platform, const char* type) {
   DeviceInfo d;
-  d.platform = "NVIDIA CUDA";
-  d.name = "NVIDIA H100 80GB HBM3";
-  d.type = "gpu";
+  d.platform = platform;
+  d.name = "a device";
+  d.type = type;
   return d;
 }
-
-DeviceInfo Pocl() {
-  DeviceInfo d;
-  d.platform = "Portable Computing Language";
-  d.name = "cpu-x86-64";
-  d.type = "cpu";
-  return d;
-}
+DeviceInfo Nvidia() { return Device("NVIDIA CUDA", "gpu"); }
+DeviceInfo Pocl() { return Device("Portable Computing Language", "cpu"); }
 
 // Sets (or with nullptr unsets) one variable for the test's lifetime.
 class ScopedEnv {
