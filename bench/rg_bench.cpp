@@ -5,6 +5,9 @@
 #include <rendergirl/log.h>
 
 #include <CLI/CLI.hpp>
+
+#include "cli_common.h"
+
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -91,23 +94,8 @@ int main(int argc, char** argv) {
   rmse->add_option("b", rmseB, "EXR file")->required();
   AddCommon(rmse, common, false, false);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::string msg = e.what();
-    std::replace(msg.begin(), msg.end(), '\n', ' ');
-    std::fprintf(stderr, "error: %s (see --help)\n", msg.c_str());
-    return 1;
-  }
-
-  rg::SetLogSink([](rg::LogLevel level, std::string_view message) {
-    std::fprintf(stderr, "%s: %.*s\n", std::string(rg::LogLevelName(level)).c_str(), static_cast<int>(message.size()),
-                 message.data());
-  });
+  if (const int code = rg::cli::Parse(app, argc, argv); code >= 0) return code;
+  rg::cli::LogToStderr();
   try {
     if (common.repeat == 0) throw rg::Error("--repeat must be at least 1");
     if (*accuracy)

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 // The rendergirl console front end: glue between CLI11 and the core facades.
+#include "cli_common.h"
 #include "options.h"
 
 #include <rendergirl/defaults.h>
@@ -337,25 +338,8 @@ int main(int argc, char** argv) {
   bench->add_flag("--trace-only", o.traceOnly, "time closest-hit primary rays alone, no shading");
   bench->add_option("--json", o.json, "also write the JSON object to this file");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::string msg = e.what();
-    std::replace(msg.begin(), msg.end(), '\n', ' ');
-    std::fprintf(stderr, "error: %s (see --help)\n", msg.c_str());
-    return 1;
-  }
-
-  SetLogSink([](LogLevel level, std::string_view message) {
-    std::fprintf(stderr, "%s: %.*s\n", std::string(LogLevelName(level)).c_str(), static_cast<int>(message.size()),
-                 message.data());
-  });
+  if (const int code = rg::cli::Parse(app, argc, argv); code >= 0) return code;
+  rg::cli::LogToStderr();
   SetLogLevel(o.verbose ? LogLevel::Info : LogLevel::Warning);
   int code = 1;
   try {
