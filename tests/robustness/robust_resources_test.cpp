@@ -159,8 +159,22 @@ TEST(RobustResources, LostDeviceIsReportedAndTheNextRenderWorks) {
   SnapshotBuilder builder;
   const SceneSnapshot snapshot = Sphere(builder, scene);
   const RgRay ray{0, 0, 4, 0, 0, 0, -1, INFINITY};
-  cl::InjectFailure("clEnqueueReadBuffer", CL_DEVICE_NOT_AVAILABLE);
+  // (clWaitForEvents: the launch's wait, which Trace() makes on every device;
+  // CPU devices then map the hits in place where GPUs read them back.)
+  cl::InjectFailure("clWaitForEvents", CL_DEVICE_NOT_AVAILABLE);
   EXPECT_THROW(r.Trace(snapshot, std::span(&ray, 1)), Error);
+  EXPECT_FALSE(r.IsOpen());
+  r.Open(DeviceSpec());
+  EXPECT_NE(r.Trace(snapshot, std::span(&ray, 1))[0].triangle, RG_INVALID_ID);
+  // The in-place hits of CPU devices fail the same way at their map.
+  const std::string failingCall = r.Device().type == "cpu" ? "clEnqueueMapBuffer" : "clEnqueueReadBuffer";
+  cl::InjectFailure(failingCall.c_str(), CL_OUT_OF_RESOURCES);
+  try {
+    r.Trace(snapshot, std::span(&ray, 1));
+    ADD_FAILURE() << failingCall << " failed and Trace() returned";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(failingCall), std::string::npos) << e.what();
+  }
   EXPECT_FALSE(r.IsOpen());
   r.Open(DeviceSpec());
   EXPECT_NE(r.Trace(snapshot, std::span(&ray, 1))[0].triangle, RG_INVALID_ID);

@@ -342,6 +342,30 @@ struct DeviceSlot {
     return static_cast<double>(t1 - t0) * 1e-6;
   }
 
+  // A buffer over the caller's memory (CL_MEM_USE_HOST_PTR): on a CPU device
+  // the kernels read and write it in place, with no copy each way.
+  cl::Memory WrapHost(cl_mem_flags flags, size_t bytes, const void* host) {
+    if (bytes > MaxAllocBytes() && MaxAllocBytes() > 0)
+      throw Error(fmt::format("a buffer of {} exceeds the largest allocation {} allows ({})", MiB(bytes), info.name,
+                              MiB(MaxAllocBytes())));
+    cl_int err = CL_SUCCESS;
+    cl::Memory m(clCreateBuffer(context.Get(), flags | CL_MEM_USE_HOST_PTR, bytes, const_cast<void*>(host), &err));
+    cl::Check(err, "clCreateBuffer");
+    return m;
+  }
+
+  // Makes the device's writes to a WrapHost buffer visible in the caller's
+  // memory: a blocking map (whose pointer the standard derives from the
+  // wrapped one), then the unmap.
+  void SyncHost(cl_mem m, size_t bytes, void* host) {
+    cl_int err = CL_SUCCESS;
+    void* mapped = clEnqueueMapBuffer(queue.Get(), m, CL_TRUE, CL_MAP_READ, 0, bytes, 0, nullptr, nullptr, &err);
+    cl::Check(err, "clEnqueueMapBuffer");
+    if (mapped != host) std::memcpy(host, mapped, bytes);  // not expected; kept correct if it happens
+    cl::Check(clEnqueueUnmapMemObject(queue.Get(), m, mapped, 0, nullptr, nullptr), "clEnqueueUnmapMemObject");
+    cl::Check(clFinish(queue.Get()), "clFinish");
+  }
+
   void Read(cl_mem m, size_t bytes, void* out, size_t offset = 0) {
     cl::Check(clEnqueueReadBuffer(queue.Get(), m, CL_TRUE, offset, bytes, out, 0, nullptr, nullptr),
               "clEnqueueReadBuffer");
@@ -920,8 +944,14 @@ std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<cons
     if (rays.empty()) return hits;
     d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit));
     DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
-    cl::Memory rayBuf = d.CreateBuffer(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data());
-    cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, hits.size() * sizeof(RgHit));
+    // A CPU device traces the caller's rays into the returned hits in place;
+    // copying both took about a tenth of the time of a Sponza Trace on PoCL.
+    const bool inPlace = d.info.type == "cpu";
+    const size_t hitBytes = hits.size() * sizeof(RgHit);
+    cl::Memory rayBuf = inPlace ? d.WrapHost(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data())
+                                : d.CreateBuffer(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data());
+    cl::Memory hitBuf = inPlace ? d.WrapHost(CL_MEM_WRITE_ONLY, hitBytes, hits.data())
+                                : d.CreateBuffer(CL_MEM_WRITE_ONLY, hitBytes);
     RgRenderParams p{};
     p.top_node_count = d.scene.topCount;
     p.bvh_mode = d.scene.mode;
@@ -937,7 +967,10 @@ std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<cons
     d.SetArg(k, arg++, any);
     d.SetArg(k, arg++, hb);
     d.Launch1D(k, rays.size());
-    d.Read(hb, hits.size() * sizeof(RgHit), hits.data());
+    if (inPlace)
+      d.SyncHost(hb, hitBytes, hits.data());
+    else
+      d.Read(hb, hitBytes, hits.data());
     return hits;
   });
 }
