@@ -19,6 +19,7 @@ carries the accuracy of the same runs. Needs matplotlib (Agg backend, no display
 import argparse
 import json
 import math
+import statistics
 import re
 import sys
 from collections import defaultdict
@@ -111,7 +112,28 @@ def plot_paper(rows, path, device):
     save(fig, path)
 
 
+def median_runs(rows, key):
+    """One row per key(r): the first row of each group with its numeric fields
+    replaced by their median over the group, and 'runs' set to its size."""
+    groups = {}
+    for r in rows:
+        groups.setdefault(key(r), []).append(r)
+    out = []
+    for sel in groups.values():
+        m = dict(sel[0])
+        for f, v in sel[0].items():
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                vals = [r[f] for r in sel if isinstance(r.get(f), (int, float))]
+                m[f] = statistics.median(vals)
+        m["runs"] = len(sel)
+        out.append(m)
+    return out
+
+
 def plot_embree(rows, path, device):
+    # Repeated runs of the same scene, size and mode: the median of each figure.
+    rows = median_runs(rows, lambda r: (scene_label(r), r["width"], r["height"], r["bvh"]))
+    runs = sorted({r["runs"] for r in rows})
     rows = sorted(rows, key=lambda r: (scene_label(r), r["width"] * r["height"]))
     labels = [f"{scene_label(r)}\n{r['width']}x{r['height']} {r['bvh']}" for r in rows]
     series = [("embree 1 thread", "embree_1t_{}_mrays_s"), ("embree 2 threads", "embree_2t_{}_mrays_s"),
@@ -131,15 +153,16 @@ def plot_embree(rows, path, device):
         ax.grid(True, axis="y", alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(f"Embree {rows[0].get('embree_version', '')} (robust, one ray per call) vs ours on {device}, "
-                 f"1 ray per pixel centre")
+                 f"1 ray per pixel centre; medians of {'/'.join(map(str, runs))} runs")
     caption(fig, "Under each group: false misses per million primary rays (fm) or shadow disagreements per million "
                  "(dis) of our hits against Embree's on the same rays. " + rows[0].get("ours_timing", ""))
     save(fig, path)
 
 
 def plot_embree_build(rows, path, device):
-    rows = sorted({scene_label(r): r for r in rows}.values(), key=lambda r: r["triangles"])
-    labels = [f"{scene_label(r)}\n{r['triangles']} tris" for r in rows]
+    # Every embree run builds each scene once per BVH mode: the median over all of them.
+    rows = sorted(median_runs(rows, scene_label), key=lambda r: r["triangles"])
+    labels = [f"{scene_label(r)}\n{r['triangles']} tris\n{r['runs']} runs" for r in rows]
     series = [("ours sah", "ours_build_ms_median"), ("embree medium", "embree_medium_build_ms_median"),
               ("embree high", "embree_high_build_ms_median"),
               ("embree high, robust", "embree_high_robust_build_ms_median")]
