@@ -41,3 +41,9 @@ if(TARGET rendergirl AND Python3_Interpreter_FOUND)
   rg_bench_test(RmseOfIdenticalRendersIsZero rmse)
   rg_bench_test(AccuracyCornellBoxNoFalseMisses accuracy)
 endif()
+if(Python3_Interpreter_FOUND)
+  # plot.py: medians over repeated runs, and a chart per experiment and device
+  # from the rows under docs/bench (needs matplotlib: scripts/install_deps.sh).
+  add_test(NAME bench.PlotsFromRows COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py)
+  set_tests_properties(bench.PlotsFromRows PROPERTIES LABELS bench TIMEOUT 180)
+endif()

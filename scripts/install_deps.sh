@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libtinyobjloader-dev libpng-dev libopenexr-dev libcli11-dev libfmt-dev
-  libgtest-dev libgmock-dev libembree-dev python3
+  libgtest-dev libgmock-dev libembree-dev python3 python3-matplotlib
   libwxgtk3.2-dev xvfb xauth
   pybind11-dev python3-dev python3-numpy blender
   clang libclang-rt-14-dev
@@ -47,4 +47,11 @@ if ! compgen -G "$bpy_venv/lib/python3.11/site-packages/bpy-4.5*.dist-info" >/de
   rm -rf "$bpy_venv"
   "$py311" -m venv "$bpy_venv"
   "$bpy_venv/bin/python" -m pip install -q --disable-pip-version-check "bpy==4.5.*"
+fi
+
+# matplotlib for bench/plot.py and its test (bench.PlotsFromRows): Debian's
+# python3-matplotlib serves /usr/bin/python3; a python3 found first on PATH
+# (which CMake's FindPython3 then takes) gets it from pip.
+if ! python3 -c 'import matplotlib' 2>/dev/null; then
+  python3 -m pip install -q --disable-pip-version-check matplotlib
 fi
