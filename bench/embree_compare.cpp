@@ -39,11 +39,12 @@ void EmitTraceRow(RowSink& sink, const CommonOptions& common, const EmbreeCompar
     });
   };
   // The first Trace uploads the scene; the renderer keeps it while the
-  // snapshot's content hash matches, so the timed calls upload only rays.
+  // snapshot's content hash matches, so the timed calls upload only rays. Ours
+  // trace into one reused vector, as Embree writes into embreeHits.
   std::vector<RgHit> ours;
   auto [e1pMs, e2pMs, opMs] = TimeInTurns(
       common.repeat, [&] { embreePrimary(1); }, [&] { embreePrimary(2); },
-      [&] { ours = renderer.Trace(snapshot, primary); });
+      [&] { renderer.Trace(snapshot, primary, ours); });
   embree.CheckErrors("rtcIntersect1");
   const Timing e1p = Summarize(e1pMs), e2p = Summarize(e2pMs), op = Summarize(opMs);
   RenderSettings traceSettings;
@@ -63,7 +64,7 @@ void EmitTraceRow(RowSink& sink, const CommonOptions& common, const EmbreeCompar
   std::vector<RgHit> oursShadow;
   auto [e1sMs, e2sMs, osMs] = TimeInTurns(
       common.repeat, [&] { embreeShadow(1); }, [&] { embreeShadow(2); },
-      [&] { oursShadow = renderer.Trace(snapshot, shadow, true); });
+      [&] { renderer.Trace(snapshot, shadow, oursShadow, true); });
   embree.CheckErrors("rtcOccluded1");
   const Timing e1s = Summarize(e1sMs), e2s = Summarize(e2sMs), os = Summarize(osMs);
 

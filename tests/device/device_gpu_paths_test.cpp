@@ -5,6 +5,7 @@
 // Frame against fresh ones: each must give the same bits as the other path,
 // so both are run here, on whatever device this host has.
 #include <rendergirl/defaults.h>
+#include <rendergirl/error.h>
 #include <rendergirl/obj_loader.h>
 #include <rendergirl/renderer.h>
 #include <rendergirl/snapshot.h>
@@ -17,7 +18,9 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <span>
 #include <string>
+#include <vector>
 
 namespace rg {
 namespace {
@@ -118,6 +121,45 @@ TEST(DeviceFrameReuse, RenderingIntoAFrameGivesTheSameBitsAndKeepsItsBuffers) {
   EXPECT_EQ(reused.width, 24u);
   EXPECT_EQ(0, std::memcmp(reused.rgba.data(), fresh2.rgba.data(), fresh2.rgba.size() * sizeof(float)));
   EXPECT_TRUE(reused.depth.empty() && reused.object.empty());
+}
+
+TEST(DeviceTraceReuse, TracingIntoAVectorGivesTheSameBitsAndKeepsItsStorage) {
+  RG_REQUIRE_RENDERER(renderer);
+  Scene scene;
+  LoadObj(test::BundledScene("stanford_bunny/stanford-bunny.obj"), scene);
+  const Camera camera = FrameBounds(scene.WorldBounds(), 40.0f, 1.0f);
+  SnapshotBuilder builder;
+  const SceneSnapshot snap = builder.Build(scene, BvhMode::Wide);
+  const std::vector<RgRay> rays = PixelCentreRays(camera, 64, 48);
+  const std::vector<RgHit> fresh = renderer->Trace(snap, rays);
+  std::vector<RgHit> reused;
+  renderer->Trace(snap, rays, reused);
+  const RgHit* storage = reused.data();
+  renderer->Trace(snap, rays, reused);
+  EXPECT_EQ(reused.data(), storage) << "a batch of the same size must reuse the vector's storage";
+  ASSERT_EQ(reused.size(), fresh.size());
+  size_t differ = 0, hit = 0;
+  for (size_t i = 0; i < rays.size(); ++i) {
+    differ += !SameHit(reused[i], fresh[i]);
+    hit += fresh[i].triangle != RG_INVALID_ID;
+  }
+  EXPECT_EQ(differ, 0u);
+  EXPECT_GT(hit, rays.size() / 8) << "the camera must see the bunny";
+
+  // A smaller batch (any-hit) resizes the vector and matches a fresh trace.
+  const std::span<const RgRay> part(rays.data(), 100);
+  renderer->Trace(snap, part, reused, true);
+  const std::vector<RgHit> freshPart = renderer->Trace(snap, part, true);
+  ASSERT_EQ(reused.size(), 100u);
+  for (size_t i = 0; i < part.size(); ++i) EXPECT_TRUE(SameHit(reused[i], freshPart[i])) << i;
+
+  // A trace that throws (here: the scene does not fit a 1-byte memory limit)
+  // leaves the vector empty rather than holding stale hits.
+  renderer->SetMemoryLimit(1);
+  EXPECT_THROW(renderer->Trace(snap, rays, reused), Error);
+  renderer->SetMemoryLimit(0);
+  EXPECT_TRUE(reused.empty());
+  EXPECT_TRUE(renderer->IsOpen()) << "an error that is not OpenCL's keeps the device";
 }
 
 }  // namespace

@@ -117,6 +117,12 @@ class Renderer {
               const ProgressFn& progress = {});
   /// Closest (or any, with anyHit) hits of arbitrary rays; for tests and benchmarks.
   std::vector<RgHit> Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, bool anyHit = false);
+  /// The same hits into `hits`, resized to rays.size(): a caller that traces
+  /// batch after batch of one size keeps the vector's storage, without the
+  /// allocation, page faults and zeroing of a fresh one (on a CPU device the
+  /// kernel writes into it in place). `hits` is cleared when the trace throws.
+  void Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, std::vector<RgHit>& hits,
+             bool anyHit = false);
   /// Times `repeat` launches of closest-hit primary rays without shading;
   /// returns per-launch kernel milliseconds.
   std::vector<double> TimeTraceOnly(const SceneSnapshot& snapshot, const Camera& camera,
@@ -134,6 +140,8 @@ class Renderer {
                       const ProgressFn& progress);
   Frame RenderOne(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                   const ProgressFn& progress, Frame* reuse);
+  void TraceOnFirst(const SceneSnapshot& snapshot, std::span<const RgRay> rays, std::vector<RgHit>& hits,
+                    bool anyHit);
   struct Impl;
   std::unique_ptr<Impl> m_impl;
 };

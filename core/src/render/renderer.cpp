@@ -938,41 +938,55 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
 }
 
 std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, bool anyHit) {
-  return ReleaseOnDeviceError(*this, [&]() -> std::vector<RgHit> {
-    DeviceSlot& d = m_impl->First();
-    std::vector<RgHit> hits(rays.size());
-    if (rays.empty()) return hits;
-    d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit));
-    DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
-    // A CPU device traces the caller's rays into the returned hits in place;
-    // copying both took about a tenth of the time of a Sponza Trace on PoCL.
-    const bool inPlace = d.info.type == "cpu";
-    const size_t hitBytes = hits.size() * sizeof(RgHit);
-    cl::Memory rayBuf = inPlace ? d.WrapHost(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data())
-                                : d.CreateBuffer(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data());
-    cl::Memory hitBuf = inPlace ? d.WrapHost(CL_MEM_WRITE_ONLY, hitBytes, hits.data())
-                                : d.CreateBuffer(CL_MEM_WRITE_ONLY, hitBytes);
-    RgRenderParams p{};
-    p.top_node_count = d.scene.topCount;
-    p.bvh_mode = d.scene.mode;
-    p.instance_count = d.scene.instanceCount;
-    p.top_cond = d.scene.topCond;
-    p.top_extent = d.scene.topExtent;
-    cl_kernel k = kern.traceRays.Get();
-    cl_uint arg = d.SetSceneArgs(k, p, false);
-    cl_mem rb = rayBuf.Get(), hb = hitBuf.Get();
-    cl_uint count = static_cast<cl_uint>(rays.size()), any = anyHit ? 1u : 0u;
-    d.SetArg(k, arg++, rb);
-    d.SetArg(k, arg++, count);
-    d.SetArg(k, arg++, any);
-    d.SetArg(k, arg++, hb);
-    d.Launch1D(k, rays.size());
-    if (inPlace)
-      d.SyncHost(hb, hitBytes, hits.data());
-    else
-      d.Read(hb, hitBytes, hits.data());
-    return hits;
-  });
+  std::vector<RgHit> hits;
+  Trace(snapshot, rays, hits, anyHit);
+  return hits;
+}
+
+void Renderer::Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, std::vector<RgHit>& hits,
+                     bool anyHit) {
+  try {
+    ReleaseOnDeviceError(*this, [&]() { TraceOnFirst(snapshot, rays, hits, anyHit); });
+  } catch (...) {
+    hits.clear();
+    throw;
+  }
+}
+
+void Renderer::TraceOnFirst(const SceneSnapshot& snapshot, std::span<const RgRay> rays, std::vector<RgHit>& hits,
+                            bool anyHit) {
+  DeviceSlot& d = m_impl->First();
+  hits.resize(rays.size());
+  if (rays.empty()) return;
+  d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit));
+  DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
+  // A CPU device traces the caller's rays into the returned hits in place;
+  // copying both took about a tenth of the time of a Sponza Trace on PoCL.
+  const bool inPlace = d.info.type == "cpu";
+  const size_t hitBytes = hits.size() * sizeof(RgHit);
+  cl::Memory rayBuf = inPlace ? d.WrapHost(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data())
+                              : d.CreateBuffer(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data());
+  cl::Memory hitBuf = inPlace ? d.WrapHost(CL_MEM_WRITE_ONLY, hitBytes, hits.data())
+                              : d.CreateBuffer(CL_MEM_WRITE_ONLY, hitBytes);
+  RgRenderParams p{};
+  p.top_node_count = d.scene.topCount;
+  p.bvh_mode = d.scene.mode;
+  p.instance_count = d.scene.instanceCount;
+  p.top_cond = d.scene.topCond;
+  p.top_extent = d.scene.topExtent;
+  cl_kernel k = kern.traceRays.Get();
+  cl_uint arg = d.SetSceneArgs(k, p, false);
+  cl_mem rb = rayBuf.Get(), hb = hitBuf.Get();
+  cl_uint count = static_cast<cl_uint>(rays.size()), any = anyHit ? 1u : 0u;
+  d.SetArg(k, arg++, rb);
+  d.SetArg(k, arg++, count);
+  d.SetArg(k, arg++, any);
+  d.SetArg(k, arg++, hb);
+  d.Launch1D(k, rays.size());
+  if (inPlace)
+    d.SyncHost(hb, hitBytes, hits.data());
+  else
+    d.Read(hb, hitBytes, hits.data());
 }
 
 std::vector<double> Renderer::TimeTraceOnly(const SceneSnapshot& snapshot, const Camera& camera,
