@@ -71,7 +71,8 @@ std::string KernelBuildOptions(const DeviceInfo& info, uint32_t kernelMode) {
   // The compiled program depends on PoCL's work-group method (see device.cpp):
   // name it in the options, so the program cache keeps the two apart.
   if (info.platform.find("Portable Computing Language") != std::string::npos) {
-    std::string method = Env("POCL_WORK_GROUP_METHOD") ? Env("POCL_WORK_GROUP_METHOD") : "default";
+    const char* set = Env("POCL_WORK_GROUP_METHOD");
+    std::string method = set ? set : "default";
     for (char& c : method)
       if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
     options += " -DRG_POCL_WORK_GROUP_" + method;

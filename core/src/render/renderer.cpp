@@ -119,8 +119,9 @@ struct DeviceSlot {
   cl::Context context;
   cl::Queue queue;
   // The scene kernels of one program. Kernel modes whose build options differ
-  // (NVIDIA's register cap, program_options.h) get a program each, built the
-  // first time a scene of that mode is traced.
+  // (a program per mode on GPUs, NVIDIA's register cap per mode:
+  // program_options.h) get a program each, built the first time a scene of
+  // that mode is traced.
   struct Kernels {
     std::string options;
     cl::Program program;
@@ -182,10 +183,15 @@ struct DeviceSlot {
   uint64_t GlobalBytes() const { return Capped(info.globalMemoryBytes, memoryLimit); }
   uint64_t MaxAllocBytes() const { return Capped(info.maxAllocBytes, memoryLimit); }
 
-  cl::Memory CreateBuffer(cl_mem_flags flags, size_t bytes, const void* host = nullptr) {
+  // Refuses a buffer larger than the device's largest allocation, naming both.
+  void CheckAllocation(size_t bytes) const {
     if (bytes > MaxAllocBytes() && MaxAllocBytes() > 0)
       throw Error(fmt::format("a buffer of {} exceeds the largest allocation {} allows ({})", MiB(bytes), info.name,
                               MiB(MaxAllocBytes())));
+  }
+
+  cl::Memory CreateBuffer(cl_mem_flags flags, size_t bytes, const void* host = nullptr) {
+    CheckAllocation(bytes);
     // Zero-length inputs still get a (16-byte, never read) buffer: OpenCL has no empty ones.
     const bool copy = host != nullptr && bytes > 0;
     cl_int err = CL_SUCCESS;
@@ -345,9 +351,7 @@ struct DeviceSlot {
   // A buffer over the caller's memory (CL_MEM_USE_HOST_PTR): on a CPU device
   // the kernels read and write it in place, with no copy each way.
   cl::Memory WrapHost(cl_mem_flags flags, size_t bytes, const void* host) {
-    if (bytes > MaxAllocBytes() && MaxAllocBytes() > 0)
-      throw Error(fmt::format("a buffer of {} exceeds the largest allocation {} allows ({})", MiB(bytes), info.name,
-                              MiB(MaxAllocBytes())));
+    CheckAllocation(bytes);
     cl_int err = CL_SUCCESS;
     cl::Memory m(clCreateBuffer(context.Get(), flags | CL_MEM_USE_HOST_PTR, bytes, const_cast<void*>(host), &err));
     cl::Check(err, "clCreateBuffer");
@@ -960,8 +964,8 @@ void Renderer::TraceOnFirst(const SceneSnapshot& snapshot, std::span<const RgRay
   if (rays.empty()) return;
   d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit));
   DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
-  // A CPU device traces the caller's rays into the returned hits in place;
-  // copying both took about a tenth of the time of a Sponza Trace on PoCL.
+  // A CPU device traces the caller's rays into the hits in place; copying
+  // both took about a seventh of the time of a Sponza Trace on PoCL.
   const bool inPlace = d.info.type == "cpu";
   const size_t hitBytes = hits.size() * sizeof(RgHit);
   cl::Memory rayBuf = inPlace ? d.WrapHost(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data())
