@@ -4,12 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <iostream>
 
 #include <rendergirl/snapshot.h>
 
 #include "support/cpu_reference.h"
+#include "support/kernel_values.h"
 #include "support/shared_renderer.h"
 
 namespace rg::test {
@@ -30,7 +30,7 @@ std::vector<RgHit> OurHits(const Scene& scene, std::span<const RgRay> rays) {
       const std::vector<RgHit> device = renderer->Trace(snapshot, rays);
       uint64_t differing = 0;
       for (size_t i = 0; i < rays.size(); ++i)
-        differing += cpu[i].triangle != device[i].triangle || std::memcmp(&cpu[i].t, &device[i].t, sizeof(float)) != 0;
+        differing += cpu[i].triangle != device[i].triangle || !SameBits(cpu[i].t, device[i].t);
       EXPECT_EQ(differing, 0u) << "device hits equal the CPU run of the same headers";
     }
     if (answer.empty()) {
@@ -40,7 +40,7 @@ std::vector<RgHit> OurHits(const Scene& scene, std::span<const RgRay> rays) {
     uint64_t differing = 0;
     for (size_t i = 0; i < rays.size(); ++i)
       differing += cpu[i].triangle != answer[i].triangle || cpu[i].instance != answer[i].instance ||
-                   std::memcmp(&cpu[i].t, &answer[i].t, sizeof(float)) != 0;
+                   !SameBits(cpu[i].t, answer[i].t);
     EXPECT_EQ(differing, 0u) << "hits differ from the sah mode's";
   }
   return answer;
