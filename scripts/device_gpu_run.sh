@@ -27,6 +27,11 @@ export RG_TEST_SOURCE_DIR="$root" RENDERGIRL_CACHE_DIR="$root/.rgcache" RG_TEST_
 rg="$d/bin/rendergirl"
 { nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv; "$rg" devices; } 2>&1 | tee "$out/devices.txt"
 
+# Adds FIELD = VALUE (a JSON value) to the one JSON row on stdin.
+tag_row() {  # FIELD VALUE
+  python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r[sys.argv[1]]=json.loads(sys.argv[2]); print(json.dumps(r))" "$1" "$2"
+}
+
 # One `rendergirl bench ARGS... --device gpu` row, built with NVIDIA's register
 # cap REGS (0: none; default: the library's choice per mode, program_options.h),
 # tagged maxrregcount and appended to FILE (stderr to FILE's .err).
@@ -37,7 +42,7 @@ bench_capped() {  # REGS FILE ARGS...
     env -u RENDERGIRL_NV_MAXRREGCOUNT "$rg" bench "$@" --device gpu 2>>"${file%.jsonl}.err"
   else
     RENDERGIRL_NV_MAXRREGCOUNT=$regs "$rg" bench "$@" --device gpu 2>>"${file%.jsonl}.err"
-  fi | python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['maxrregcount']='$regs'; print(json.dumps(r))" >>"$file"
+  fi | tag_row maxrregcount "\"$regs\"" >>"$file"
 }
 
 # Medians of FILE's rows over each group sharing the KEY fields, one line a group.
@@ -117,7 +122,7 @@ if [[ "$what" == *ab* ]] && [ -d "$d/ab/kernels" ]; then
         [ $variant = ref ] && export RENDERGIRL_KERNEL_DIR="$d/ab/kernels"
         [ $variant = fields ] && export RENDERGIRL_VECTOR_LOADS=0
         "$rg" bench "$sponza" "$@" --width $w --height $h --bvh $bvh --device gpu --repeat 7 --trace-only 2>>"$out/ab.err" |
-          python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['variant']='$variant'; print(json.dumps(r))" >>"$ab"
+          tag_row variant "\"$variant\"" >>"$ab"
       done
     done
   done
@@ -302,7 +307,7 @@ if [[ "$what" == *permode* ]]; then
           set -- $size $cfg; w=$1 h=$2 bvh=$3; shift 3
           RENDERGIRL_KERNEL_PER_MODE=$per "$rg" bench "$sponza" $cam --width $w --height $h --bvh $bvh --device gpu \
             --repeat 7 "$@" 2>>"$out/permode.err" |
-            python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r['kernel_per_mode']=$per; print(json.dumps(r))" >>"$pm"
+            tag_row kernel_per_mode "$per" >>"$pm"
         done
       done
     done
