@@ -196,8 +196,8 @@ RG_INLINE RgNodeView rg_load_node(RG_GLOBAL const RgBvhNode* n) {
 /* Tests triangles [first, first + count) of the triangle array; returns 1 when
  * any_hit found one (the caller stops), else 0. Updates *hit on a better hit.
  * In a merged bottom level each triangle names its own instance. */
-RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
-                                rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
+RG_HOT int rg_test_triangles_inline(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
+                                    rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint i = first; i < first + count; ++i) {
     RgTriView tri = rg_load_triangle(s->tris + i);
     RG_STEP(hit->pad1);
@@ -229,6 +229,14 @@ RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint
     if (any_hit) return 1;
   }
   return 0;
+}
+
+/* What the two-child and stackless walks call, at two or more places each:
+ * forced inline at each of them, the ordered walk ran 13% slower on PoCL, so
+ * there the compiler decides. The wide walk, with one call, inlines it. */
+RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
+                                rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
+  return rg_test_triangles_inline(s, r, first, count, group_instance, merged, tmin, any_hit, hit);
 }
 
 /* A stacked subtree is still worth entering: its box was entered no later
@@ -309,7 +317,7 @@ RG_INLINE void rg_static_slab4(float4 lo, float4 hi, float o, float4* tn, float4
   *tf = select((float4)(-RG_INFINITY), (float4)(RG_INFINITY), inside);
 }
 
-RG_INLINE int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, float tmin, float tmax,
+RG_HOT int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, float tmin, float tmax,
                             float4* t_enter, int4* child, uint4* count) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)node;
   const float4 lox = q[0], loy = q[1], loz = q[2], hix = q[3], hiy = q[4], hiz = q[5];
@@ -338,7 +346,7 @@ RG_INLINE int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, 
  * a node's boxes let in is stacked by entry distance, and the nearest open
  * entries are taken first (leaves tested, the first inner node entered). At
  * most three entries per level stay stacked. Returns 1 when any_hit found a hit. */
-RG_INLINE int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance, int merged,
+RG_HOT int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance, int merged,
                                    float tmin, int any_hit, RgHit* hit) {
   if (mesh.node_count == 0u) return 0;
   RG_GLOBAL const RgBvhQuad* nodes = s->bottom4 + mesh.node_offset;
@@ -398,7 +406,7 @@ RG_INLINE int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMe
       const int entry = stack_node[sp];
       if (entry >= 0) break;
       const rg_uint leaf = (rg_uint)(~entry);
-      if (rg_test_triangles(s, r, mesh.tri_offset + (leaf >> RG_LEAF_COUNT_BITS), leaf & (rg_uint)RG_LEAF_MAX_TRIS,
+      if (rg_test_triangles_inline(s, r, mesh.tri_offset + (leaf >> RG_LEAF_COUNT_BITS), leaf & (rg_uint)RG_LEAF_MAX_TRIS,
                             instance, merged, tmin, any_hit, hit))
         return 1;
     }
@@ -406,7 +414,7 @@ RG_INLINE int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMe
   }
 }
 
-RG_INLINE int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir, const RgRayPre* world,
+RG_HOT int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir, const RgRayPre* world,
                                  rg_uint first, rg_uint count, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint k = first; k < first + count; ++k) {
     RG_GLOBAL const RgInstance* inst = s->instances + k;

@@ -114,12 +114,15 @@ TEST(ProgramOptions, CpuAndPoclSwitches) {
   ScopedEnv method("POCL_WORK_GROUP_METHOD", "cbs");
   const std::string pocl = KernelBuildOptions(Pocl(), RG_BVH_WIDE);
   EXPECT_TRUE(Has(pocl, "-DRG_FAST_MINMAX=1"));
+  EXPECT_TRUE(Has(pocl, "-DRG_FORCE_INLINE=1"));
   EXPECT_TRUE(Has(pocl, "-DRG_VECTOR_LOADS=1"));
   EXPECT_TRUE(Has(pocl, "-DRG_POCL_WORK_GROUP_cbs"));
   EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), "RG_FAST_MINMAX"));
+  EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), "RG_FORCE_INLINE"));
   EXPECT_FALSE(Has(KernelBuildOptions(Nvidia(), RG_BVH_WIDE), "RG_POCL_WORK_GROUP"));
   ScopedEnv off("RENDERGIRL_CPU_TUNING", "0");
   EXPECT_FALSE(Has(KernelBuildOptions(Pocl(), RG_BVH_WIDE), "RG_FAST_MINMAX"));
+  EXPECT_FALSE(Has(KernelBuildOptions(Pocl(), RG_BVH_WIDE), "RG_FORCE_INLINE"));
 }
 
 }  // namespace

@@ -60,13 +60,16 @@ std::string KernelBuildOptions(const DeviceInfo& info, uint32_t kernelMode) {
   // On CPUs fmin/fmax cost a compare and a blend each for their NaN rule;
   // the slab tests, which never see a NaN, take plain min/max there
   // (RG_FAST_MINMAX, kernels/shared/rg_compat.h): the wide walk ran 6% faster
-  // on PoCL. GPUs have a one-instruction fmin. RENDERGIRL_CPU_TUNING=0 leaves
-  // it out, for comparisons. (Forcing the walks inline as well measured no
-  // faster and made PoCL's first compile 7.6 s instead of 2 s.)
+  // on PoCL. GPUs have a one-instruction fmin. The traversal's inner helpers
+  // are forced inline there too (RG_FORCE_INLINE, rg_compat.h): PoCL left them
+  // as calls, and inlined the same rays ran 7-9% faster; GPU compilers inline
+  // them anyway. RENDERGIRL_CPU_TUNING=0 leaves both out, for comparisons.
+  // (Forcing the whole walks inline measured no faster and made PoCL's first
+  // compile 7.6 s instead of 2 s.)
   if (info.type == "cpu") {
     bool tuning = true;
     if (const char* e = Env("RENDERGIRL_CPU_TUNING")) tuning = std::string(e) != "0";
-    if (tuning) options += " -DRG_FAST_MINMAX=1";
+    if (tuning) options += " -DRG_FAST_MINMAX=1 -DRG_FORCE_INLINE=1";
   }
   // The compiled program depends on PoCL's work-group method (see device.cpp):
   // name it in the options, so the program cache keeps the two apart.
