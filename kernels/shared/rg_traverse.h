@@ -204,21 +204,31 @@ RG_HOT int rg_test_triangles_inline(const RgSceneView* s, const RgRayPre* r, rg_
     rg_uint instance = merged ? tri.instance : group_instance;
     float t, u, v;
     /* Once a hit exists, accept t equal to it, so ties can be ordered below. */
+#ifdef RG_PRICE_NO_TIES
+    float limit = hit->t;
+#else
     float limit = hit->triangle == RG_INVALID_ID ? hit->t : hit->t * RG_SLAB_SCALE;
+#endif
     if (!rg_intersect_triangle(r, tri.a, tri.b, tri.c, tmin, limit, &t, &u, &v)) continue;
     /* Far from the origin a sliver's t rounds by far more than its box's slab
      * distances do (2e-5 of t at 7e5 from the origin, once). Culling compares
      * box entries with the best t, so a t before the ray enters the triangle's
      * own box would make the answer depend on the order of the walk: clamp t to
      * that entry, which no box containing the triangle is entered after. */
+#ifndef RG_PRICE_NO_CLAMP
     float t_box;
     if (!rg_intersect_box_enter(r, rg_min3(rg_min3(tri.a, tri.b), tri.c), rg_max3(rg_max3(tri.a, tri.b), tri.c), tmin,
                                 limit, &t_box))
       continue;
     t = rg_fmax(t, t_box);
     if (!(t < limit)) continue;
+#endif
+#ifdef RG_PRICE_NO_TIES
+    int better = t < hit->t;
+#else
     int better = t < hit->t || (t == hit->t && (tri.id < hit->triangle ||
                                                (tri.id == hit->triangle && instance < hit->instance)));
+#endif
     if (!better) continue;
     hit->t = t;
     hit->u = u;
