@@ -54,7 +54,7 @@ void RunAccuracy(const CommonOptions& common, const SceneOptions& o) {
   const Camera camera = MakeCamera(scene, o.camera, o.width, o.height);
   const Light light = DefaultLight(camera, scene.WorldBounds());
   SnapshotBuilder builder;
-  const SceneSnapshot snapshot = builder.Build(scene, ParseBvhMode(o.bvh));
+  const SceneSnapshot snapshot = builder.Build(scene, ParseBvhMode(o.bvh), o.spatialSplits);
   OpenRenderer open(common.device);
   Renderer& renderer = open.Get();
 
@@ -82,6 +82,7 @@ void RunAccuracy(const CommonOptions& common, const SceneOptions& o) {
   Row row = BaseRow("accuracy", open.DeviceName(), o.scene);
   row.Set("platform", renderer.Device().platform);
   row.Set("bvh", o.bvh);
+  row.Set("spatial_splits", snapshot.stats.spatialSplits);
   row.Set("width", o.width);
   row.Set("height", o.height);
   SetCamera(row, camera);

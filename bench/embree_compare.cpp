@@ -71,6 +71,8 @@ void EmitTraceRow(RowSink& sink, const CommonOptions& common, const EmbreeCompar
   Row row = BaseRow("embree", open.DeviceName(), o.scene);
   row.Set("platform", renderer.Device().platform);
   row.Set("bvh", o.bvh);
+  row.Set("spatial_splits", snapshot.stats.spatialSplits);
+  row.Set("references", snapshot.stats.references);
   row.Set("width", o.width);
   row.Set("height", o.height);
   row.Set("repeat", common.repeat);
@@ -152,6 +154,15 @@ void EmitBuildRow(RowSink& sink, const CommonOptions& common, const EmbreeCompar
   const Timing highRobust = embreeBuild("high", true);
   const Timing ours = Summarize(wallMs);
   const Timing oursBvh = Summarize(bvhMs);
+  // With --spatial-splits, also the build of the traced mode's levels with them.
+  std::vector<double> spatialMs;
+  SceneSnapshot spatial;
+  if (opt.scene.spatialSplits)
+    for (uint32_t i = 0; i < common.repeat; ++i) {
+      SnapshotBuilder builder;
+      spatial = builder.Build(scene, ParseBvhMode(opt.scene.bvh), true);
+      spatialMs.push_back(spatial.stats.buildMs);
+    }
 
   Row row = BaseRow("embree_build", deviceName, opt.scene.scene);
   row.Set("repeat", common.repeat);
@@ -167,6 +178,12 @@ void EmitBuildRow(RowSink& sink, const CommonOptions& common, const EmbreeCompar
   row.Set("ours_top_sah_cost", snapshot.stats.topSahCost);
   row.Set("ours_bottom_sah_cost", snapshot.stats.bottomSahCost);
   row.Set("ours_nodes", snapshot.stats.topNodes + snapshot.stats.bottomNodes);
+  if (!spatialMs.empty()) {
+    row.Set("ours_spatial_bvh", opt.scene.bvh);
+    row.SetTiming("ours_spatial_bvh_build_ms", Summarize(spatialMs));
+    row.Set("ours_spatial_bottom_sah_cost", spatial.stats.bottomSahCost);
+    row.Set("ours_spatial_references", spatial.stats.references);
+  }
   row.Set("embree_version", RTC_VERSION_STRING);
   row.Set("embree_threads", 1);
   row.SetTiming("embree_medium_build_ms", medium);
@@ -188,7 +205,7 @@ void RunEmbreeCompare(const CommonOptions& common, const EmbreeCompareOptions& o
   RowSink sink(common.out);
   Scene scene = LoadScene(opt.scene.scene);
   SnapshotBuilder builder;
-  const SceneSnapshot snapshot = builder.Build(scene, ParseBvhMode(opt.scene.bvh));
+  const SceneSnapshot snapshot = builder.Build(scene, ParseBvhMode(opt.scene.bvh), opt.scene.spatialSplits);
   OpenRenderer open(common.device);
   EmitTraceRow(sink, common, opt, scene, snapshot, open);
   EmitBuildRow(sink, common, opt, scene, open.DeviceName());

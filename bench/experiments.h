@@ -23,6 +23,7 @@ struct SceneOptions {
   uint32_t width = 800;
   uint32_t height = 600;
   std::string bvh = "sah";
+  bool spatialSplits = false;  ///< bottom levels with spatial splits (SnapshotBuilder::Build)
   CameraOptions camera;
 };
 

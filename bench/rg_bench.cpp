@@ -30,6 +30,7 @@ void AddScene(CLI::App* cmd, SceneOptions& s) {
   cmd->add_option("--width", s.width, "image width in pixels")->capture_default_str();
   cmd->add_option("--height", s.height, "image height in pixels")->capture_default_str();
   cmd->add_option("--bvh", s.bvh, rg::BvhModeList(" | "))->capture_default_str();
+  cmd->add_flag("--spatial-splits", s.spatialSplits, "build the bottom levels with spatial splits (SBVH)");
   cmd->add_option("--camera-pos", s.camera.position, "camera position X,Y,Z (default: frame the scene from +Z)");
   cmd->add_option("--camera-target", s.camera.target, "point the camera looks at X,Y,Z");
   cmd->add_option("--camera-up", s.camera.up, "camera up vector X,Y,Z (default 0,1,0)");

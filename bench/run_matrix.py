@@ -181,19 +181,19 @@ def merge_accuracy(bench, acc):
 
 def experiment_matrix(a, out):
     scenes = [find_scene(s, a.scenes_dirs) for s in a.scenes]
-    points = [(scene, bvh, size, spp, device, trace)
+    points = [(scene, bvh, size, spp, device, trace, spatial)
               for scene in scenes for bvh in split(a.bvh) for size in a.sizes for spp in a.spp
-              for device in a.devices for trace in a.trace_modes]
+              for device in a.devices for trace in a.trace_modes for spatial in a.spatial_modes]
     accuracy = {}  # pixel-centre rays: one accuracy run serves every spp and timing mode
-    for index, (scene, bvh, (w, h), spp, device, trace) in enumerate(points):
+    for index, (scene, bvh, (w, h), spp, device, trace, spatial) in enumerate(points):
         common = ["--bvh", bvh, "--width", w, "--height", h] + (["--device", device] if device else []) + \
-            camera_args(a)
+            camera_args(a) + (["--spatial-splits"] if spatial else [])
         cmd = [a.rendergirl, "bench", scene] + common + ["--spp", spp, "--repeat", a.repeat]
         if trace:
             cmd.append("--trace-only")
         try:
             bench = json_rows(run(cmd, a.timeout))[-1]
-            key = (scene, bvh, w, h, device)
+            key = (scene, bvh, w, h, device, spatial)
             if key not in accuracy:
                 accuracy[key] = json_rows(run([a.rg_bench, "accuracy", scene] + common, a.timeout))[-1]
             row = merge_accuracy(bench, accuracy[key])
@@ -241,9 +241,11 @@ def experiment_embree(a, out):
         for (w, h) in a.sizes:
             for device in a.devices:
                 for bvh in split(a.bvh):
-                    cmd = [a.rg_bench, "embree", scene, "--width", w, "--height", h, "--bvh", bvh, "--repeat",
-                           a.repeat] + device_args(device) + camera_args(a)
-                    cmds.append((cmd, {"scene_name": scene.parent.name}))
+                    for spatial in a.spatial_modes:
+                        cmd = [a.rg_bench, "embree", scene, "--width", w, "--height", h, "--bvh", bvh, "--repeat",
+                               a.repeat] + device_args(device) + camera_args(a) + \
+                            (["--spatial-splits"] if spatial else [])
+                        cmds.append((cmd, {"scene_name": scene.parent.name}))
     experiment_rg_bench(a, out, "embree", cmds)
 
 
@@ -307,6 +309,8 @@ def main(argv=None):
     p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--trace-only", nargs="?", const="on", default="off", choices=["off", "on", "both"],
                    help="matrix: time trace-only runs instead of (on) or as well as (both) shaded renders")
+    p.add_argument("--spatial-splits", nargs="?", const="on", default="off", choices=["off", "on", "both"],
+                   help="matrix, embree: bottom levels with spatial splits (on), without (off) or both")
     p.add_argument("--camera-pos")
     p.add_argument("--camera-target")
     p.add_argument("--fov", type=float)
@@ -343,6 +347,7 @@ def main(argv=None):
     a.sizes = [parse_size(s) for s in split(a.sizes)]
     a.spp = [int(s) for s in split(a.spp)]
     a.trace_modes = {"off": [False], "on": [True], "both": [False, True]}[a.trace_only]
+    a.spatial_modes = {"off": [False], "on": [True], "both": [False, True]}[a.spatial_splits]
     for tool in (a.rendergirl, a.rg_bench):
         if not os.access(tool, os.X_OK):
             p.error(f"{tool} is not an executable (build it, or pass --rendergirl / --rg-bench)")

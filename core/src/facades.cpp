@@ -43,10 +43,10 @@ ObjLoadReport SceneManager::LoadObj(const std::string& path) {
   return report;
 }
 
-SceneSnapshot SceneManager::Snapshot(BvhMode mode) {
+SceneSnapshot SceneManager::Snapshot(BvhMode mode, bool spatialSplits) {
   std::lock_guard lock(m_mutex);
   if (!m_scene) throw Error("SceneManager is not initialized (call Initialize() first)");
-  return m_builder->Build(*m_scene, mode);
+  return m_builder->Build(*m_scene, mode, spatialSplits);
 }
 
 RenderGirlShared& RenderGirlShared::Get() {
@@ -109,7 +109,7 @@ Frame RenderGirlShared::Render(const RenderSettings& settings, const ProgressFn&
   }
   SceneManager& sm = SceneManager::Get();
   ValidateSettings(settings);
-  SceneSnapshot snapshot = sm.Snapshot(settings.bvh);
+  SceneSnapshot snapshot = sm.Snapshot(settings.bvh, settings.spatialSplits);
   Scene& scene = sm.GetScene();
   Camera camera = scene.HasCamera()
                       ? scene.GetCamera()

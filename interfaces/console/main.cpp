@@ -33,6 +33,7 @@ struct RenderOptions {
   std::string world;
   std::string device;
   std::string bvh = "sah";
+  bool spatialSplits = false;
   std::string aov;
   bool verbose = false;
   // bench
@@ -57,6 +58,8 @@ void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
                   "INDEX | NAME substring | gpu | cpu (default: first GPU, else CPU); several: all, or a comma "
                   "list (0,2 | gpu,cpu); DEVICE/N splits a CPU device into N sub-devices");
   cmd->add_option("--bvh", o.bvh, BvhModeList(" | "))->capture_default_str();
+  cmd->add_flag("--spatial-splits", o.spatialSplits,
+                "build the bottom levels with spatial splits (SBVH): faster rays, slower build, same hits");
   cmd->add_option("--max-depth", o.maxDepth, "reflection/refraction depth (0..8)")->capture_default_str();
   cmd->add_flag("-v,--verbose", o.verbose, "log progress details to stderr");
 }
@@ -75,6 +78,7 @@ Prepared Prepare(const RenderOptions& o) {
   p.settings.spp = o.spp;
   p.settings.maxDepth = o.maxDepth;
   p.settings.bvh = ParseBvhMode(o.bvh);
+  p.settings.spatialSplits = o.spatialSplits;
   if (!o.aov.empty()) p.settings.aovs = console::ParseAovs(o.aov);
   // Refuse bad sizes before loading or allocating anything.
   ValidateSettings(p.settings);
@@ -105,7 +109,7 @@ Prepared Prepare(const RenderOptions& o) {
     scene.AddLight(spec.light);
   }
   if (scene.Lights().empty()) scene.AddLight(DefaultLight(p.camera, bounds));
-  p.snapshot = sm.Snapshot(p.settings.bvh);
+  p.snapshot = sm.Snapshot(p.settings.bvh, p.settings.spatialSplits);
   return p;
 }
 
@@ -176,7 +180,7 @@ int RunDevices() {
   return 0;
 }
 
-int RunInfo(const std::string& path, const std::string& bvh) {
+int RunInfo(const std::string& path, const std::string& bvh, bool spatialSplits) {
   SceneManager& sm = SceneManager::Get();
   sm.Initialize();
   ObjLoadReport report = sm.LoadObj(path);
@@ -194,12 +198,14 @@ int RunInfo(const std::string& path, const std::string& bvh) {
   if (bvh.empty()) modes.assign(std::begin(kBvhModes), std::end(kBvhModes));
   else modes = {ParseBvhMode(bvh)};
   for (BvhMode m : modes) {
-    SceneSnapshot snap = sm.Snapshot(m);
+    SceneSnapshot snap = sm.Snapshot(m, spatialSplits);
     const BvhStats& st = snap.stats;
     fmt::print(
-        "bvh {}: build {:.2f} ms | top nodes {} | bottom nodes {} | leaves {} | max depth {} | triangles {} | "
+        "bvh {}{}: build {:.2f} ms | top nodes {} | bottom nodes {} | leaves {} | max depth {} | triangles {}{} | "
         "skipped {} degenerate, {} non-finite | SAH cost top {:.2f} bottom {:.2f} | {} bytes BVH, {} bytes scene\n",
-        BvhModeName(m), st.buildMs, st.topNodes, st.bottomNodes, st.leaves, st.maxDepth, st.triangles,
+        BvhModeName(m), st.spatialSplits ? " (spatial splits)" : "", st.buildMs, st.topNodes, st.bottomNodes,
+        st.leaves, st.maxDepth, st.triangles,
+        st.references != st.triangles ? fmt::format(" ({} references)", st.references) : std::string(),
         st.skippedDegenerate, st.skippedNonFinite, st.topSahCost, st.bottomSahCost, snap.BvhBytes(),
         snap.SceneBytes());
   }
@@ -264,6 +270,7 @@ int RunBench(const RenderOptions& o) {
   std::string json = fmt::format(
       "{{\"device\": \"{}\", \"platform\": \"{}\", \"scene\": \"{}\", \"bvh\": \"{}\", \"width\": {}, "
       "\"height\": {}, \"spp\": {}, \"max_depth\": {}, \"trace_only\": {}, \"repeat\": {}, \"triangles\": {}, "
+      "\"references\": {}, \"spatial_splits\": {}, "
       "\"build_ms\": {:.3f}, \"top_nodes\": {}, \"bottom_nodes\": {}, \"top_sah_cost\": {:.4f}, "
       "\"bottom_sah_cost\": {:.4f}, \"bvh_bytes\": {}, \"scene_bytes\": {}, \"bytes_per_triangle\": {:.2f}, "
       "\"kernel_ms_median\": {:.3f}, \"total_ms_median\": {:.3f}, \"primary_rays\": {}, \"shadow_rays\": {}, "
@@ -271,6 +278,7 @@ int RunBench(const RenderOptions& o) {
       "\"secondary_rays_per_s\": {:.1f}, \"rays_per_s\": {:.1f}{}}}",
       renderer.Device().name, renderer.Device().platform, o.scene, o.bvh, o.width, o.height,
       o.traceOnly ? 1 : o.spp, o.maxDepth, o.traceOnly ? "true" : "false", o.repeat, snap.stats.triangles,
+      snap.stats.references, snap.stats.spatialSplits ? "true" : "false",
       snap.stats.buildMs, snap.stats.topNodes, snap.stats.bottomNodes, snap.stats.topSahCost,
       snap.stats.bottomSahCost, snap.BvhBytes(), snap.SceneBytes(),
       static_cast<double>(snap.BvhBytes() + snap.SceneBytes()) / triangles, kMed, tMed, primary, shadow, secondary,
@@ -330,6 +338,8 @@ int main(int argc, char** argv) {
   CLI::App* info = app.add_subcommand("info", "scene statistics and BVH figures");
   info->add_option("scene", o.scene, "OBJ file")->required();
   info->add_option("--bvh", infoBvh, BvhModeList(" | ") + " (default: all)");
+  bool infoSpatial = false;
+  info->add_flag("--spatial-splits", infoSpatial, "build the bottom levels with spatial splits (SBVH)");
 
   CLI::App* bench = app.add_subcommand("bench", "time renders and print one JSON object");
   bench->add_option("scene", o.scene, "OBJ file")->required();
@@ -345,7 +355,7 @@ int main(int argc, char** argv) {
   try {
     if (*render) code = RunRender(o);
     else if (*devices) code = RunDevices();
-    else if (*info) code = RunInfo(o.scene, infoBvh);
+    else if (*info) code = RunInfo(o.scene, infoBvh, infoSpatial);
     else if (*bench) code = RunBench(o);
   } catch (const std::exception& e) {
     std::string msg = e.what();

@@ -114,7 +114,11 @@ struct View {
   std::vector<RgHit> devicePaper, cpuPaper, deviceSahOfPaperRays;
   std::vector<RgHit> deviceOrdered, cpuOrdered, deviceOrderedAny;
   std::vector<RgHit> deviceWide, cpuWide, deviceWideAny;
+  // Bottom levels with spatial splits: sah, ordered, wide.
+  std::vector<RgHit> deviceSpatial[3], cpuSpatial[3], deviceSpatialAny[3];
 };
+
+const char* const kSpatialModes[3] = {"sah", "ordered", "wide"};
 
 struct SceneHits {
   std::string skip;  // non-empty: why the scene is not available
@@ -143,6 +147,9 @@ const SceneHits& Hits(const SceneCase& c, Renderer& renderer) {
   const SceneSnapshot paper = builder.Build(scene, BvhMode::Paper);
   const SceneSnapshot ordered = builder.Build(scene, BvhMode::Ordered);
   const SceneSnapshot wide = builder.Build(scene, BvhMode::Wide);
+  const SceneSnapshot spatial[3] = {builder.Build(scene, BvhMode::Sah, true),
+                                    builder.Build(scene, BvhMode::Ordered, true),
+                                    builder.Build(scene, BvhMode::Wide, true)};
   const EmbreeReference embree(scene);
 
   const Bounds bounds = scene.WorldBounds();
@@ -166,6 +173,11 @@ const SceneHits& Hits(const SceneCase& c, Renderer& renderer) {
     v.deviceWide = renderer.Trace(wide, v.rays);
     v.deviceWideAny = renderer.Trace(wide, v.rays, true);
     v.cpuWide = CpuTrace(wide, v.rays);
+    for (int m = 0; m < 3; ++m) {
+      v.deviceSpatial[m] = renderer.Trace(spatial[m], v.rays);
+      v.deviceSpatialAny[m] = renderer.Trace(spatial[m], v.rays, true);
+      v.cpuSpatial[m] = CpuTrace(spatial[m], v.rays);
+    }
     v.embree = embree.Intersect(v.rays);
     v.embreeOccluded = embree.Occluded(v.rays);
     v.paperStride = static_cast<uint32_t>(
@@ -248,7 +260,10 @@ TEST_P(DeviceHits, EqualTheCpuReferenceBitForBit) {
     SCOPED_TRACE(std::string(c.name) + ", " + v.name + " camera");
     for (auto [device, cpu, mode] :
          {std::tuple{&v.deviceSah, &v.cpuSah, "sah"}, std::tuple{&v.devicePaper, &v.cpuPaper, "paper"},
-          std::tuple{&v.deviceOrdered, &v.cpuOrdered, "ordered"}, std::tuple{&v.deviceWide, &v.cpuWide, "wide"}}) {
+          std::tuple{&v.deviceOrdered, &v.cpuOrdered, "ordered"}, std::tuple{&v.deviceWide, &v.cpuWide, "wide"},
+          std::tuple{&v.deviceSpatial[0], &v.cpuSpatial[0], "sah, spatial splits"},
+          std::tuple{&v.deviceSpatial[1], &v.cpuSpatial[1], "ordered, spatial splits"},
+          std::tuple{&v.deviceSpatial[2], &v.cpuSpatial[2], "wide, spatial splits"}}) {
       ASSERT_EQ(device->size(), cpu->size());
       uint64_t differ = 0;
       std::string first;
@@ -320,6 +335,41 @@ TEST_P(DeviceHits, OrderedAndWideModesGiveTheSameHitsAsSah) {
                 << ", any-hit on " << anyDiffer << "\n";
       EXPECT_EQ(differ, 0u) << mode << examples.str();
       EXPECT_EQ(anyDiffer, 0u) << mode;
+    }
+  }
+}
+
+TEST_P(DeviceHits, SpatialSplitsGiveTheSameHits) {
+  // Spatial splits reference a cut triangle in several leaves, each with the
+  // box of its part there; the walks need only that every point of a triangle
+  // lies in the box of a leaf that holds it. Triangle, instance, t, u and v
+  // bits of every closest hit, and every any-hit answer, must equal the plain
+  // tree's (the hit's slot may name another copy of the same triangle).
+  std::string skip;
+  const SceneHits* h = Get(&skip);
+  if (!h) GTEST_SKIP() << skip;
+  const SceneCase& c = GetParam();
+  for (const View& v : h->views) {
+    SCOPED_TRACE(std::string(c.name) + ", " + v.name + " camera");
+    for (int m = 0; m < 3; ++m) {
+      uint64_t differ = 0, anyDiffer = 0;
+      std::ostringstream examples;
+      for (size_t i = 0; i < v.rays.size(); ++i) {
+        const RgHit& a = v.deviceSpatial[m][i];
+        const RgHit& s = v.deviceSah[i];
+        if ((v.deviceSpatialAny[m][i].triangle == RG_INVALID_ID) != (v.deviceAny[i].triangle == RG_INVALID_ID))
+          ++anyDiffer;
+        if (a.triangle == s.triangle && a.instance == s.instance && SameBits(a.t, s.t) && SameBits(a.u, s.u) &&
+            SameBits(a.v, s.v))
+          continue;
+        if (differ++ < 8)
+          examples << "\n  ray " << i << ": " << kSpatialModes[m] << " with spatial splits " << Describe(a) << " sah "
+                   << Describe(s);
+      }
+      std::cout << "[ hits     ] " << c.name << " (" << v.name << "): " << kSpatialModes[m]
+                << " with spatial splits vs sah differ on " << differ << ", any-hit on " << anyDiffer << "\n";
+      EXPECT_EQ(differ, 0u) << kSpatialModes[m] << examples.str();
+      EXPECT_EQ(anyDiffer, 0u) << kSpatialModes[m];
     }
   }
 }

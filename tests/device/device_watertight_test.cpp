@@ -140,6 +140,8 @@ void ExpectNoEscapes(const char* name, const Scene& scene, const std::vector<RgR
   const SceneSnapshot paper = builder.Build(scene, BvhMode::Paper);
   const SceneSnapshot ordered = builder.Build(scene, BvhMode::Ordered);
   const SceneSnapshot wide = builder.Build(scene, BvhMode::Wide);
+  const SceneSnapshot spatialSah = builder.Build(scene, BvhMode::Sah, true);
+  const SceneSnapshot spatialWide = builder.Build(scene, BvhMode::Wide, true);
   std::vector<RgRay> paperRays;
   for (size_t i = 0; i < rays.size(); i += paperStride) paperRays.push_back(rays[i]);
   const EmbreeReference embree(scene);
@@ -150,6 +152,9 @@ void ExpectNoEscapes(const char* name, const Scene& scene, const std::vector<RgR
   const Escapes cpu = CountEscapes(rays, CpuTrace(sah, rays));
   const Escapes deviceOrdered = CountEscapes(rays, renderer->Trace(ordered, rays));
   const Escapes deviceWide = CountEscapes(rays, renderer->Trace(wide, rays));
+  const Escapes deviceSpatialSah = CountEscapes(rays, renderer->Trace(spatialSah, rays));
+  const Escapes deviceSpatialWide = CountEscapes(rays, renderer->Trace(spatialWide, rays));
+  const Escapes cpuSpatialWide = CountEscapes(rays, CpuTrace(spatialWide, rays));
   const Escapes reference = CountEscapes(rays, embree.Intersect(rays));
   // Embree's count is only printed: its robust Pluecker test is known to leak
   // rays aimed exactly at vertices (RenderKit/embree issues 174, 181 and 381),
@@ -157,13 +162,19 @@ void ExpectNoEscapes(const char* name, const Scene& scene, const std::vector<RgR
   std::cout << "[ escapes  ] " << name << ": " << rays.size() << " rays; device sah " << device.count
             << ", device paper " << devicePaper.count << " (of " << paperRays.size() << "), device any-hit "
             << deviceAny.count << ", device ordered " << deviceOrdered.count
-            << ", device wide " << deviceWide.count << ", cpu sah " << cpu.count << ", embree " << reference.count << "\n";
+            << ", device wide " << deviceWide.count << ", cpu sah " << cpu.count << "; with spatial splits ("
+            << spatialWide.stats.references << " references to " << spatialWide.stats.triangles
+            << " triangles): device sah " << deviceSpatialSah.count << ", device wide " << deviceSpatialWide.count
+            << ", cpu wide " << cpuSpatialWide.count << "; embree " << reference.count << "\n";
   EXPECT_EQ(device.count, 0u) << "device, sah: first " << device.first;
   EXPECT_EQ(devicePaper.count, 0u) << "device, paper: first " << devicePaper.first;
   EXPECT_EQ(deviceAny.count, 0u) << "device, any hit: first " << deviceAny.first;
   EXPECT_EQ(cpu.count, 0u) << "cpu, sah: first " << cpu.first;
   EXPECT_EQ(deviceOrdered.count, 0u) << "device, ordered: first " << deviceOrdered.first;
   EXPECT_EQ(deviceWide.count, 0u) << "device, wide: first " << deviceWide.first;
+  EXPECT_EQ(deviceSpatialSah.count, 0u) << "device, sah, spatial splits: first " << deviceSpatialSah.first;
+  EXPECT_EQ(deviceSpatialWide.count, 0u) << "device, wide, spatial splits: first " << deviceSpatialWide.first;
+  EXPECT_EQ(cpuSpatialWide.count, 0u) << "cpu, wide, spatial splits: first " << cpuSpatialWide.first;
 }
 
 TEST(DeviceWatertight, NoRayEscapesTheIcosphere) {
@@ -194,6 +205,32 @@ TEST(DeviceWatertight, NoRayEscapesTheIcosphere) {
     }
     ExpectNoEscapes("icosphere at (1e4, -2e4, 5e3)", scene, moved, 4);
   }
+}
+
+TEST(DeviceWatertight, NoRayEscapesARoomThatSpatialSplitsCut) {
+  RG_REQUIRE_RENDERER(renderer);
+  (void)renderer;
+  // A closed sphere of 320 big triangles around 64 small spheres, one mesh:
+  // the big triangles' boxes overlap the small spheres, so spatial splits cut
+  // them, and the rays aim at their shared vertices and edge midpoints from
+  // points between the small spheres.
+  const MeshData room = Icosphere(2, 8.0f);
+  MeshData all = room;
+  for (float x : {-3.0f, -1.0f, 1.0f, 3.0f})
+    for (float y : {-3.0f, -1.0f, 1.0f, 3.0f})
+      for (float z : {-3.0f, -1.0f, 1.0f, 3.0f}) {
+        const MeshData small = Icosphere(1, 0.3f, {x, y, z});
+        const auto base = static_cast<uint32_t>(all.vertices.size());
+        all.vertices.insert(all.vertices.end(), small.vertices.begin(), small.vertices.end());
+        for (const Triangle& t : small.triangles) all.Add(base + t.v[0], base + t.v[1], base + t.v[2]);
+      }
+  Scene scene;
+  AddToScene(scene, all);
+  SnapshotBuilder builder;
+  const SceneSnapshot spatial = builder.Build(scene, BvhMode::Wide, true);
+  ASSERT_GT(spatial.stats.references, spatial.stats.triangles) << "no triangle was cut";
+  const std::vector<Vec3> points = {{0, 0, 0}, {2, 2, 2}, {-2, 0, 2}, {0.5f, -2, 0}, {-6.5f, 1, 2}, {0, 7.2f, 0}};
+  ExpectNoEscapes("room", scene, RaysFrom(points, room, 2000, 5), 8);
 }
 
 TEST(DeviceWatertight, NoRayEscapesTheFish) {

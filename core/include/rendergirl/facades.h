@@ -27,8 +27,9 @@ class SceneManager {
   Scene& GetScene();
   /// Clears the scene and loads an OBJ into it.
   ObjLoadReport LoadObj(const std::string& path);
-  /// Builds or reuses the acceleration structures for `mode`.
-  SceneSnapshot Snapshot(BvhMode mode);
+  /// Builds or reuses the acceleration structures for `mode` (spatial splits:
+  /// SnapshotBuilder::Build).
+  SceneSnapshot Snapshot(BvhMode mode, bool spatialSplits = false);
 
  private:
   SceneManager() = default;

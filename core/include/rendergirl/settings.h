@@ -43,6 +43,9 @@ struct RenderSettings {
   uint32_t spp = 1;       ///< stratified samples per pixel
   uint32_t maxDepth = 4;  ///< reflection/refraction bounces (0..8)
   BvhMode bvh = BvhMode::Sah;
+  /// Bottom levels with spatial splits (SBVH): fewer steps per ray, a slower
+  /// build, more triangle entries; the same hits (SnapshotBuilder::Build).
+  bool spatialSplits = false;
   uint32_t aovs = kAovNone;
   /// Count rays by kind (RenderStats); costs atomics, so benchmarks count in a
   /// separate run from the timed ones.

@@ -21,7 +21,9 @@ struct BvhStats {
   uint64_t bottomNodes = 0;
   uint64_t leaves = 0;           ///< bottom-level leaves (paper mode: top-level leaves)
   uint32_t maxDepth = 0;         ///< deepest bottom-level leaf (paper: top level)
-  uint64_t triangles = 0;        ///< triangles placed in leaves
+  uint64_t triangles = 0;        ///< distinct triangles placed in leaves
+  uint64_t references = 0;       ///< entries of the triangle array (more than triangles with spatial splits)
+  bool spatialSplits = false;    ///< bottom levels built with spatial splits (SBVH)
   uint64_t skippedDegenerate = 0;  ///< zero-area triangles left out
   uint64_t skippedNonFinite = 0;   ///< triangles with NaN/inf vertices left out
   uint64_t skippedOutOfRange = 0;  ///< triangles with a coordinate beyond ±1e18 left out (products would overflow)
@@ -79,7 +81,12 @@ class SnapshotBuilder {
   SnapshotBuilder& operator=(const SnapshotBuilder&) = delete;
 
   /// Builds (or reuses) the acceleration structures and gathers every buffer.
-  SceneSnapshot Build(const Scene& scene, BvhMode mode);
+  /// `spatialSplits` builds the bottom levels of the sah, ordered and wide
+  /// modes with spatial splits (SBVH): triangles that straddle a split are
+  /// referenced on both sides, for fewer steps per ray at the cost of a slower
+  /// build and up to bvh::kSpatialReferenceBudget more triangle entries. The
+  /// hits are the same either way. Paper mode has no bottom level to split.
+  SceneSnapshot Build(const Scene& scene, BvhMode mode, bool spatialSplits = false);
   /// Drops every cached bottom level.
   void ClearCache();
 

@@ -613,6 +613,406 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
   return tree;
 }
 
+// ------------------------------------------------------------ spatial splits
+// SBVH (Stich, Friedrich and Dietrich 2009): a node may also split at a plane
+// that cuts triangles, each cut triangle referenced on both sides with the box
+// of its part there. References live in one array with spare room: a task owns
+// [begin, end) and may grow into [end, spare); a spatial split writes its
+// duplicates there, and both children get a share of the room left. Leaves are
+// compacted at the end. The clipped boxes are conservative (computed in double,
+// widened and rounded outward), so every point of a triangle lies in the box of
+// some leaf that references it, which is what the walks need for the same hits.
+
+// Spatial bins per axis.
+constexpr int kSpatialBins = 16;
+// Spatial splits are tried only where the object split's children overlap by
+// more than this fraction of the root's area (the paper's alpha). The paper's
+// 1e-5 built Sponza's merged level in 1.7 s for the same speed per ray as 1e-3
+// in 0.43 s (1.20 to 1.30 times the rays of the plain SAH tree, wide walk on
+// PoCL; 1e-2: 1.20 to 1.25); 32 bins instead of 16 doubled the build for no
+// measured gain.
+constexpr float kSpatialOverlap = 1e-3f;
+
+struct Geometry {
+  std::span<const Vec3> vertices;
+  std::span<const Triangle> triangles;
+};
+
+// One float step towards -inf / +inf from a finite float (the bit pattern
+// moves by one; zero steps to the smallest denormal of the wanted sign).
+float StepDown(float f) {
+  if (f == 0.0f) return -std::numeric_limits<float>::denorm_min();
+  const uint32_t b = std::bit_cast<uint32_t>(f);
+  return std::bit_cast<float>(f > 0.0f ? b - 1u : b + 1u);
+}
+float StepUp(float f) {
+  if (f == 0.0f) return std::numeric_limits<float>::denorm_min();
+  const uint32_t b = std::bit_cast<uint32_t>(f);
+  return std::bit_cast<float>(f > 0.0f ? b + 1u : b - 1u);
+}
+// The largest float at most x / the smallest at least x (x finite, within float range).
+float RoundDown(double x) {
+  const float f = static_cast<float>(x);
+  return static_cast<double>(f) > x ? StepDown(f) : f;
+}
+float RoundUp(double x) {
+  const float f = static_cast<float>(x);
+  return static_cast<double>(f) < x ? StepUp(f) : f;
+}
+
+// Cuts reference p at `plane` on `axis`: the bounds of the triangle's part on
+// each side (from its edges' crossings, in double, widened and rounded outward
+// so that they hold every point of it there), each clamped to p's box and to
+// its side of the plane. A side the triangle does not reach comes back empty.
+void SplitRef(const Geometry& g, const PrimRef& p, int axis, float plane, PrimRef& left, bool& hasLeft,
+              PrimRef& right, bool& hasRight) {
+  const Triangle& t = g.triangles[p.Index()];
+  double v[3][3];
+  double scale = std::fabs(double(plane));
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 q = g.vertices[t.v[k]];
+    v[k][0] = q.x;
+    v[k][1] = q.y;
+    v[k][2] = q.z;
+    scale = std::max({scale, std::fabs(v[k][0]), std::fabs(v[k][1]), std::fabs(v[k][2])});
+  }
+  // Far above the rounding of the few double operations below on these
+  // magnitudes, far below a float ulp of them.
+  const double eps = std::ldexp(scale, -36);
+  double lLo[3] = {kInf, kInf, kInf}, lHi[3] = {-kInf, -kInf, -kInf};
+  double rLo[3] = {kInf, kInf, kInf}, rHi[3] = {-kInf, -kInf, -kInf};
+  auto grow = [](double* lo, double* hi, const double* q) {
+    for (int c = 0; c < 3; ++c) {
+      lo[c] = std::min(lo[c], q[c]);
+      hi[c] = std::max(hi[c], q[c]);
+    }
+  };
+  const double pl = plane;
+  for (int e = 0; e < 3; ++e) {
+    const double* a = v[e];
+    const double* b = v[e == 2 ? 0 : e + 1];
+    if (a[axis] <= pl) grow(lLo, lHi, a);
+    if (a[axis] >= pl) grow(rLo, rHi, a);
+    if ((a[axis] < pl && b[axis] > pl) || (a[axis] > pl && b[axis] < pl)) {
+      const double f = (pl - a[axis]) / (b[axis] - a[axis]);
+      double q[3];
+      for (int c = 0; c < 3; ++c) q[c] = a[c] + f * (b[c] - a[c]);
+      q[axis] = pl;
+      grow(lLo, lHi, q);
+      grow(rLo, rHi, q);
+    }
+  }
+  auto make = [&](const double* lo, const double* hi, bool isLeft, PrimRef& out) {
+    if (!(lo[0] <= hi[0])) return false;
+    out = p;
+    for (int c = 0; c < 3; ++c) {
+      out.lo[c] = std::max(RoundDown(lo[c] - eps), p.lo[c]);
+      out.hi[c] = std::min(RoundUp(hi[c] + eps), p.hi[c]);
+    }
+    if (isLeft)
+      out.hi[axis] = std::min(out.hi[axis], plane);
+    else
+      out.lo[axis] = std::max(out.lo[axis], plane);
+    for (int c = 0; c < 3; ++c)
+      if (!(out.lo[c] <= out.hi[c])) return false;
+    return true;
+  };
+  hasLeft = make(lLo, lHi, true, left);
+  hasRight = make(rLo, rHi, false, right);
+}
+
+struct SpatialSplit {
+  int axis = 0;
+  float plane = 0.0f;
+  double cost = 0.0;
+};
+
+// Best spatial plane of refs[begin, end) over kSpatialBins bins of the node's
+// box per axis whose two sides hold at most `room` references together; false
+// when none has references on both sides.
+bool FindSpatialSplit(std::span<const PrimRef> refs, uint32_t begin, uint32_t end, const Aabb& box,
+                      const Geometry& g, uint32_t room, SpatialSplit& best) {
+  float lo[4], hi[4];
+  Store(lo, box.lo);
+  Store(hi, box.hi);
+  const AreaScale area(box);
+  float bestRaw = kInf;
+  for (int a = 0; a < 3; ++a) {
+    const float extent = hi[a] - lo[a];
+    if (!(extent > 0.0f)) continue;
+    const float step = extent / static_cast<float>(kSpatialBins);
+    auto planeAt = [&](int k) { return k >= kSpatialBins ? hi[a] : lo[a] + step * static_cast<float>(k); };
+    auto binOf = [&](float x) {
+      const int b = static_cast<int>((x - lo[a]) / step);
+      return std::clamp(b, 0, kSpatialBins - 1);
+    };
+    Aabb bins[kSpatialBins];
+    uint32_t enter[kSpatialBins] = {}, exit[kSpatialBins] = {};
+    for (uint32_t i = begin; i < end; ++i) {
+      const PrimRef& p = refs[i];
+      const int first = binOf(p.lo[a]), last = binOf(p.hi[a]);
+      ++enter[first];
+      ++exit[last];
+      if (first == last) {
+        bins[first].Extend(p.Lo(), p.Hi());
+        continue;
+      }
+      // Cut off one bin's part at a time.
+      PrimRef rest = p;
+      bool hasRest = true;
+      for (int k = first; k < last && hasRest; ++k) {
+        PrimRef piece, next;
+        bool hasPiece;
+        SplitRef(g, rest, a, planeAt(k + 1), piece, hasPiece, next, hasRest);
+        if (hasPiece) bins[k].Extend(piece.Lo(), piece.Hi());
+        rest = next;
+      }
+      if (hasRest) bins[last].Extend(rest.Lo(), rest.Hi());
+    }
+    float rightCost[kSpatialBins];
+    uint32_t rightCount[kSpatialBins];
+    Aabb acc;
+    uint32_t n = 0;
+    for (int k = kSpatialBins - 1; k > 0; --k) {
+      acc.Extend(bins[k]);
+      n += exit[k];
+      rightCost[k] = area(acc) * static_cast<float>(n);
+      rightCount[k] = n;
+    }
+    acc = Aabb();
+    n = 0;
+    for (int k = 1; k < kSpatialBins; ++k) {
+      acc.Extend(bins[k - 1]);
+      n += enter[k - 1];
+      if (n == 0 || rightCount[k] == 0 || uint64_t(n) + rightCount[k] > room) continue;
+      const float cost = area(acc) * static_cast<float>(n) + rightCost[k];
+      if (cost < bestRaw) {
+        bestRaw = cost;
+        best.axis = a;
+        best.plane = planeAt(k);
+      }
+    }
+  }
+  if (!(bestRaw < kInf)) return false;
+  best.cost = area.Cost(bestRaw);
+  return true;
+}
+
+// Half area of the intersection of two boxes (0 when they do not overlap).
+float OverlapArea(const Aabb& a, const Aabb& b) {
+  float lo[4], hi[4];
+  Store(lo, Max(a.lo, b.lo));
+  Store(hi, Min(a.hi, b.hi));
+  for (int k = 0; k < 3; ++k)
+    if (!(lo[k] <= hi[k])) return 0.0f;
+  const float ex = hi[0] - lo[0], ey = hi[1] - lo[1], ez = hi[2] - lo[2];
+  return ex * ey + ey * ez + ez * ex;
+}
+
+float HalfAreaOfBox(const Aabb& b) {
+  return HalfAreaOf(b.hi - b.lo);
+}
+
+struct SpatialTask {
+  uint32_t node, begin, end, spare, depth;
+  Aabb box, centroids;
+};
+
+// BuildTree's SAH policy with spatial splits over refs, which is resized to
+// `capacity` references and, on return, holds the leaves' references packed.
+Tree BuildTreeSpatial(std::vector<PrimRef>& refs, uint32_t capacity, const TreeOptions& options, const Geometry& g) {
+  Tree tree;
+  if (refs.empty()) return tree;
+  const uint32_t initial = static_cast<uint32_t>(refs.size());
+  capacity = std::max(capacity, initial);
+  refs.resize(capacity);
+  tree.nodes.reserve(2 * static_cast<size_t>(capacity));
+  tree.nodes.emplace_back();
+  Scratch scratch;
+  scratch.bins.resize(capacity);
+  scratch.prims.resize(capacity);
+
+  std::vector<SpatialTask> stack;
+  SpatialTask root{0, 0, initial, capacity, 0, {}, {}};
+  RangeBounds(refs, root.begin, root.end, root.box, root.centroids);
+  const float rootArea = HalfAreaOfBox(root.box);
+  stack.push_back(root);
+  while (!stack.empty()) {
+    const SpatialTask task = stack.back();
+    stack.pop_back();
+    const uint32_t count = task.end - task.begin;
+    {
+      BuildNode& node = tree.nodes[task.node];
+      float lo[4], hi[4];
+      Store(lo, task.box.lo);
+      Store(hi, task.box.hi);
+      std::copy(lo, lo + 3, node.lo);
+      std::copy(hi, hi + 3, node.hi);
+    }
+    float cLo[4], cHi[4];
+    Store(cLo, task.centroids.lo);
+    Store(cHi, task.centroids.hi);
+    int widest = 0;
+    for (int a = 1; a < 3; ++a)
+      if (cHi[a] - cLo[a] > cHi[widest] - cLo[widest]) widest = a;
+    const bool coincident = !(cHi[widest] - cLo[widest] > 0.0f);
+
+    SpatialTask left{0, task.begin, task.begin, 0, task.depth + 1, {}, {}};
+    SpatialTask right{0, task.end, task.end, task.spare, task.depth + 1, {}, {}};
+    bool leaf = count <= 1;
+    bool bounded = false;
+    bool spatialDone = false;
+    uint32_t mid = task.begin;
+    if (!leaf) {
+      const Binner binner(task.centroids);
+      SahSplit split;
+      bool haveObject = false;
+      if (task.depth < kMaxSahDepth && !coincident && binner.Any())
+        haveObject = (count <= kSmallNode ? FindSahSplitSmall : FindSahSplit)(refs, task.begin, task.end, task.box,
+                                                                               binner, scratch, split);
+      SpatialSplit spatial;
+      bool useSpatial = false;
+      if (task.depth < kMaxSahDepth && task.spare > task.end &&
+          (!haveObject || OverlapArea(split.leftBox, split.rightBox) > kSpatialOverlap * rootArea) &&
+          FindSpatialSplit(refs, task.begin, task.end, task.box, g, task.spare - task.begin, spatial))
+        useSpatial = !haveObject || spatial.cost < split.cost;
+      const double bestCost = useSpatial ? spatial.cost : split.cost;
+      if (task.depth >= kMaxSahDepth || (!haveObject && !useSpatial)) {
+        if (count <= (coincident ? options.coincidentLeaf : options.maxLeaf))
+          leaf = true;
+        else
+          mid = coincident ? task.begin + count / 2 : MedianSplit(refs, task.begin, task.end, widest);
+      } else if (bestCost >= kIntersectionCost * count && count <= options.maxLeaf) {
+        leaf = true;
+      } else if (useSpatial) {
+        // Left: references wholly at or below the plane; right: wholly at or
+        // above it; the others are cut, one part each side.
+        const int a = spatial.axis;
+        const float plane = spatial.plane;
+        uint32_t nl = 0, nr = 0;
+        for (uint32_t i = task.begin; i < task.end; ++i) {
+          const PrimRef& p = refs[i];
+          if (p.hi[a] <= plane) ++nl;
+          else if (p.lo[a] >= plane) ++nr;
+          else { ++nl; ++nr; }
+        }
+        if (nl > 0 && nr > 0 && nl + nr <= task.spare - task.begin) {
+          PrimRef* out = scratch.prims.data();
+          uint32_t l = 0, r = nl;
+          for (uint32_t i = task.begin; i < task.end; ++i) {
+            const PrimRef& p = refs[i];
+            if (p.hi[a] <= plane) {
+              out[l++] = p;
+            } else if (p.lo[a] >= plane) {
+              out[r++] = p;
+            } else {
+              PrimRef lp, rp;
+              bool hasL, hasR;
+              SplitRef(g, p, a, plane, lp, hasL, rp, hasR);
+              if (!hasL && !hasR) {
+                out[l++] = p;  // cannot happen with the widened bounds; keep the whole reference
+                continue;
+              }
+              if (hasL) out[l++] = lp;
+              if (hasR) out[r++] = rp;
+            }
+          }
+          // A cut whose left part came out empty left a gap: close it.
+          const uint32_t nL = l, nR = r - nl;
+          if (l < nl) std::copy(out + nl, out + r, out + l);
+          if (nL > 0 && nR > 0) {
+            const uint32_t room = (task.spare - task.begin) - (nL + nR);
+            const uint32_t roomL = static_cast<uint32_t>(uint64_t(room) * nL / (nL + nR));
+            left.end = task.begin + nL;
+            left.spare = left.end + roomL;
+            right.begin = left.spare;
+            right.end = right.begin + nR;
+            left.box = left.centroids = Aabb();
+            right.box = right.centroids = Aabb();
+            for (uint32_t k = 0; k < nL; ++k) {
+              refs[task.begin + k] = out[k];
+              left.box.Extend(out[k].Lo(), out[k].Hi());
+              left.centroids.Extend(out[k].Centroid2());
+            }
+            for (uint32_t k = 0; k < nR; ++k) {
+              refs[right.begin + k] = out[nL + k];
+              right.box.Extend(out[nL + k].Lo(), out[nL + k].Hi());
+              right.centroids.Extend(out[nL + k].Centroid2());
+            }
+            spatialDone = true;
+            bounded = true;
+          }
+        }
+        if (!spatialDone) {  // fall back to the object split, or a leaf where that is no cheaper
+          if (haveObject && split.cost >= kIntersectionCost * count && count <= options.maxLeaf) {
+            leaf = true;
+          } else if (haveObject) {
+            PartitionSah(refs, task.begin, task.end, split, scratch, left.centroids, right.centroids);
+            left.box = split.leftBox;
+            right.box = split.rightBox;
+            mid = task.begin + split.leftCount;
+            bounded = true;
+          } else if (count <= options.maxLeaf) {
+            leaf = true;
+          } else {
+            mid = coincident ? task.begin + count / 2 : MedianSplit(refs, task.begin, task.end, widest);
+          }
+        }
+      } else {
+        PartitionSah(refs, task.begin, task.end, split, scratch, left.centroids, right.centroids);
+        left.box = split.leftBox;
+        right.box = split.rightBox;
+        mid = task.begin + split.leftCount;
+        bounded = true;
+      }
+    }
+
+    if (leaf) {
+      BuildNode& node = tree.nodes[task.node];
+      node.first = task.begin;
+      node.count = count;
+      ++tree.leaves;
+      tree.maxDepth = std::max(tree.maxDepth, task.depth);
+      continue;
+    }
+    if (!spatialDone) {
+      // An object split of [begin, end): the right part moves up to give the
+      // left its share of the spare room.
+      const uint32_t nL = mid - task.begin, nR = task.end - mid;
+      const uint32_t room = task.spare - task.end;
+      const uint32_t roomL = static_cast<uint32_t>(uint64_t(room) * nL / count);
+      if (roomL > 0) std::copy_backward(refs.begin() + mid, refs.begin() + task.end, refs.begin() + task.end + roomL);
+      left.end = mid;
+      left.spare = mid + roomL;
+      right.begin = left.spare;
+      right.end = right.begin + nR;
+      if (!bounded) {
+        RangeBounds(refs, left.begin, left.end, left.box, left.centroids);
+        RangeBounds(refs, right.begin, right.end, right.box, right.centroids);
+      }
+    }
+    left.node = static_cast<uint32_t>(tree.nodes.size());
+    right.node = left.node + 1;
+    tree.nodes.emplace_back();
+    tree.nodes.emplace_back();
+    tree.nodes[task.node].left = left.node;
+    tree.nodes[task.node].right = right.node;
+    stack.push_back(right);
+    stack.push_back(left);
+  }
+  // Pack the leaves' references in node order.
+  std::vector<PrimRef> packed;
+  packed.reserve(capacity);
+  for (BuildNode& node : tree.nodes) {
+    if (node.count == 0) continue;
+    const uint32_t first = static_cast<uint32_t>(packed.size());
+    packed.insert(packed.end(), refs.begin() + node.first, refs.begin() + node.first + node.count);
+    node.first = first;
+  }
+  refs = std::move(packed);
+  return tree;
+}
+
 // Pre-order flattening: a node, then its left subtree, then its right subtree;
 // escape is the index right after the node's subtree.
 template <typename LeafPayload>
@@ -754,12 +1154,21 @@ BottomLevel BuildBottomLevel(std::span<const Vec3> vertices, std::span<const Tri
                              uint32_t firstTriangleId, BlasSplit split) {
   Filtered f = FilterTriangles(vertices, triangles);
   TreeOptions options;
-  options.policy = split == BlasSplit::Sah ? Policy::Sah : Policy::Median;
+  options.policy = split == BlasSplit::Median ? Policy::Median : Policy::Sah;
   options.maxLeaf = std::min<uint32_t>(kMaxLeafTriangles, RG_LEAF_MAX_TRIS);
   options.coincidentLeaf = RG_LEAF_MAX_TRIS;
-  const Tree tree = BuildTree(f.prims, options);
+  const uint64_t kept = f.prims.size();
+  Tree tree;
+  if (split == BlasSplit::SahSpatial) {
+    const uint64_t capacity =
+        std::min<uint64_t>(kMaxMeshTriangles, kept + static_cast<uint64_t>(double(kept) * kSpatialReferenceBudget));
+    tree = BuildTreeSpatial(f.prims, static_cast<uint32_t>(capacity), options, Geometry{vertices, triangles});
+  } else {
+    tree = BuildTree(f.prims, options);
+  }
 
   BottomLevel level;
+  level.keptTriangles = kept;
   level.skippedDegenerate = f.degenerate;
   level.skippedNonFinite = f.nonFinite;
   level.skippedOutOfRange = f.outOfRange;
@@ -775,6 +1184,7 @@ BottomLevel GatherTriangles(std::span<const Vec3> vertices, std::span<const Tria
                             uint32_t firstTriangleId) {
   Filtered f = FilterTriangles(vertices, triangles);
   BottomLevel level;
+  level.keptTriangles = f.prims.size();
   level.skippedDegenerate = f.degenerate;
   level.skippedNonFinite = f.nonFinite;
   level.skippedOutOfRange = f.outOfRange;

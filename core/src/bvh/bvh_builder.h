@@ -32,15 +32,22 @@ static_assert((RG_WIDE - 1) * (kMaxSahDepth + 28) <= RG_WIDE_STACK_SIZE, "wide t
 
 /// How a bottom level chooses its splits.
 enum class BlasSplit {
-  Sah,     ///< binned SAH over triangle centroids (the `sah` mode)
-  Median,  ///< median of centroids on the widest axis (a baseline for tests)
+  Sah,         ///< binned SAH over triangle centroids (the `sah` mode)
+  Median,      ///< median of centroids on the widest axis (a baseline for tests)
+  SahSpatial,  ///< binned SAH with spatial splits (SBVH): cut triangles referenced on both sides
 };
+
+/// Spatial splits may add up to this fraction of a mesh's triangles as extra
+/// references (each a copy of the triangle in the level's triangle array).
+inline constexpr double kSpatialReferenceBudget = 0.5;
 
 /// A bottom level: nodes with escape indices and leaf ranges local to the
 /// mesh (0-based), and the mesh's usable triangles in leaf order.
 struct BottomLevel {
   std::vector<RgBvhNode> nodes;
-  std::vector<RgTriangle> triangles;  ///< RgTriangle.id = firstTriangleId + index within the mesh
+  std::vector<RgTriangle> triangles;  ///< RgTriangle.id = firstTriangleId + index within the mesh; with
+                                      ///< spatial splits a triangle may appear in several leaves
+  uint64_t keptTriangles = 0;         ///< distinct triangles kept (triangles.size() without spatial splits)
   uint64_t skippedDegenerate = 0;     ///< zero-area triangles left out
   uint64_t skippedNonFinite = 0;      ///< triangles with a NaN/inf vertex left out
   uint64_t skippedOutOfRange = 0;     ///< triangles with a coordinate beyond ±kMaxCoordinate left out

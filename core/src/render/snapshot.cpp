@@ -77,7 +77,7 @@ void SnapshotBuilder::ClearCache() {
   m_cache.clear();
 }
 
-SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
+SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spatialSplits) {
   // Only building counts: gathering the arrays is the same work for cached levels.
   using Clock = std::chrono::steady_clock;
   Clock::duration building{};
@@ -98,6 +98,11 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   // The ordered and wide modes walk the very trees of the sah mode, so they share cached levels.
   const bool ordered = mode == BvhMode::Ordered || mode == BvhMode::Wide;
   const BvhMode levelMode = ordered ? BvhMode::Sah : mode;
+  const bool spatial = spatialSplits && levelMode == BvhMode::Sah;
+  stats.spatialSplits = spatial;
+  const bvh::BlasSplit split = spatial ? bvh::BlasSplit::SahSpatial : bvh::BlasSplit::Sah;
+  // Cache keys: the mode, and levels with spatial splits apart from those without.
+  const auto levelKey = [&](BvhMode m) { return static_cast<int>(m) + (spatial ? 16 : 0); };
   for (size_t i = 0; i < instances.size(); ++i)
     if (instances[i].mesh >= meshes.size())
       throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
@@ -125,14 +130,14 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
       levels.push_back(nullptr);
       continue;
     }
-    std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, static_cast<int>(levelMode)}];
+    std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, levelKey(levelMode)}];
     if (!cached || cached->version != mesh.version) {
       const auto start = Clock::now();
       const auto tris = allTriangles.subspan(mesh.firstTriangle, mesh.triangleCount);
       auto entry = std::make_shared<CachedMesh>();
       entry->version = mesh.version;
       entry->level = levelMode == BvhMode::Sah
-                         ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, bvh::BlasSplit::Sah)
+                         ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, split)
                          : bvh::GatherTriangles(vertices, tris, mesh.firstTriangle);
       cached = std::move(entry);
       ++stats.meshesRebuilt;
@@ -149,7 +154,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
         key = (key ^ v) * 1099511628211ull;
     }
     std::shared_ptr<CachedMesh>& cached =
-        m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), static_cast<int>(BvhMode::Ordered)}];
+        m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), levelKey(BvhMode::Ordered)}];
     if (!cached || cached->version != key) {
       const auto start = Clock::now();
       std::vector<Triangle> tris;
@@ -164,7 +169,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
       }
       auto entry = std::make_shared<CachedMesh>();
       entry->version = key;
-      entry->level = bvh::BuildBottomLevel(vertices, tris, 0, bvh::BlasSplit::Sah);
+      entry->level = bvh::BuildBottomLevel(vertices, tris, 0, split);
       for (RgTriangle& t : entry->level.triangles) {
         const uint32_t local = t.id;
         t.id = globalId[local];
@@ -182,9 +187,12 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   std::vector<const bvh::BottomLevel*> used;
   for (uint32_t m = 0; m < levels.size(); ++m) used.push_back(meshMerged[m] ? nullptr : levels[m]);
   if (mergedLevel) used.push_back(mergedLevel);
-  uint64_t keptTriangles = 0;
+  uint64_t keptTriangles = 0, distinctTriangles = 0;
   for (const bvh::BottomLevel* level : used)
-    if (level) keptTriangles += level->triangles.size();
+    if (level) {
+      keptTriangles += level->triangles.size();
+      distinctTriangles += level->keptTriangles;
+    }
   snap.meshes.reserve(used.size());
   snap.triangles.reserve(keptTriangles);
   for (const bvh::BottomLevel* level : used) {
@@ -276,7 +284,8 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode) {
   stats.topNodes = ordered ? snap.topPairs.size() : snap.topNodes.size();
   stats.bottomNodes = mode == BvhMode::Wide ? snap.bottomQuads.size()
                                              : (ordered ? snap.bottomPairs.size() : snap.bottomNodes.size());
-  stats.triangles = snap.triangles.size();
+  stats.triangles = distinctTriangles;
+  stats.references = snap.triangles.size();
   stats.topSahCost = top.sahCost;
   if (mode == BvhMode::Paper) {
     stats.leaves = top.leaves;
