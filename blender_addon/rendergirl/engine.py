@@ -88,6 +88,7 @@ class RenderGirlEngine(bpy.types.RenderEngine):
         settings.spp = props.samples
         settings.max_depth = props.max_depth
         settings.bvh = props.bvh.lower()
+        settings.spatial_splits = props.spatial_splits
         want_depth = bool(view_layer.use_pass_z)
         want_normal = bool(view_layer.use_pass_normal)
         settings.depth = want_depth

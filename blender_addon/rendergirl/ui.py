@@ -19,6 +19,11 @@ class RenderGirlSettings(bpy.types.PropertyGroup):
                ("WIDE", "Wide", "The ordered walk over four-child nodes, four boxes in one step (fast on CPUs)"),
                ("PAPER", "Paper (2016)", "The original method: object leaves, median split")],
         default="SAH")
+    spatial_splits: bpy.props.BoolProperty(
+        name="Spatial Splits",
+        description="Cut triangles that straddle a split (SBVH): faster rays in scenes of large overlapping "
+                    "triangles, a slower build, the same image; not used by Paper",
+        default=False)
     device: bpy.props.EnumProperty(name="Device", description="OpenCL device that renders",
                                    items=devices.enum_items)
 
@@ -46,6 +51,9 @@ class RENDER_PT_rendergirl(bpy.types.Panel):
         layout.prop(props, "samples")
         layout.prop(props, "max_depth")
         layout.prop(props, "bvh")
+        row = layout.row()
+        row.active = props.bvh != "PAPER"
+        row.prop(props, "spatial_splits")
         col = layout.column(heading="Passes")
         col.prop(context.view_layer, "use_pass_z", text="Depth")
         col.prop(context.view_layer, "use_pass_normal", text="Normal")

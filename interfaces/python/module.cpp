@@ -220,7 +220,7 @@ class Session {
     std::unique_ptr<py::error_already_set> pending;
     {
       py::gil_scoped_release release;
-      SceneSnapshot snapshot = m_builder.Build(m_scene, settings.bvh);
+      SceneSnapshot snapshot = m_builder.Build(m_scene, settings.bvh, settings.spatialSplits);
       ProgressFn fn;
       if (!progress.is_none()) {
         // Called on this thread between launches: take the GIL, ask Python,
@@ -378,6 +378,8 @@ PYBIND11_MODULE(_rendergirl, m) {
       .def_property(
           "bvh", [](const RenderSettings& s) { return std::string(BvhModeName(s.bvh)); },
           [](RenderSettings& s, const std::string& v) { s.bvh = ParseBvhMode(v); })
+      .def_readwrite("spatial_splits", &RenderSettings::spatialSplits,
+                     "bottom levels with spatial splits (SBVH): faster rays, slower build, the same hits")
       .def_property(
           "depth", [](const RenderSettings& s) { return (s.aovs & kAovDepth) != 0; },
           [](RenderSettings& s, bool on) { s.aovs = on ? (s.aovs | kAovDepth) : (s.aovs & ~kAovDepth); })

@@ -14,8 +14,9 @@
 namespace rg::wx {
 namespace {
 
-constexpr std::array<std::string_view, 20> kValueOptions = {
-    "orbit", "pan", "zoom", "open", "save", "screenshot", "width", "height", "spp", "max-depth", "bvh", "device",
+constexpr std::array<std::string_view, 21> kValueOptions = {
+    "orbit", "pan", "zoom", "open", "save", "screenshot", "width", "height", "spp", "max-depth", "bvh",
+    "spatial-splits", "device",
     "camera-pos", "camera-target", "camera-up", "fov", "light-pos", "light-color", "light-intensity", "world"};
 constexpr std::array<std::string_view, 5> kFlagSteps = {"render", "start-render", "cancel", "frame", "auto-intensity"};
 
@@ -63,6 +64,7 @@ matching control of the window would (a scripted session):
   --open PATH             open an OBJ (also a bare argument)
   --width W --height H    image size        --spp N        samples per pixel
   --max-depth N           bounce depth      --bvh paper|sah|ordered|wide
+  --spatial-splits on|off bottom levels with spatial splits (not paper)
   --device INDEX|NAME|gpu|cpu|all   (or a list: 0,1 | gpu,cpu)
   --camera-pos X,Y,Z --camera-target X,Y,Z --camera-up X,Y,Z --fov DEGREES
   --frame                 frame the scene (the "Frame scene" button)

@@ -242,6 +242,10 @@ void MainFrame::BuildControls() {
   m_bvh = new wxChoice(p, wxID_ANY);
   for (const char* name : kBvhNames) m_bvh->Append(name);
   m_bvh->SetSelection(0);
+  m_spatialSplits = new wxCheckBox(p, wxID_ANY, "");
+  m_spatialSplits->SetToolTip(
+      "Cut triangles that straddle a split (SBVH): faster rays in scenes of large overlapping triangles, a slower "
+      "build, the same image. Not used by the paper mode.");
   m_device = new wxChoice(p, wxID_ANY);
   m_device->Append("Default (first GPU, else CPU)");
   m_deviceSpecs.push_back("");
@@ -258,6 +262,7 @@ void MainFrame::BuildControls() {
   Row(grid, p, "Samples per pixel", m_spp);
   Row(grid, p, "Max depth", m_maxDepth);
   Row(grid, p, "BVH", m_bvh);
+  Row(grid, p, "Spatial splits", m_spatialSplits);
   Row(grid, p, "Device", m_device);
   sideSizer->Add(settings, 0, wxEXPAND | wxALL, 4);
 
@@ -312,7 +317,11 @@ void MainFrame::BuildControls() {
   m_fov->Bind(wxEVT_SPINCTRLDOUBLE, preview);
   m_intensity->Bind(wxEVT_SPINCTRLDOUBLE, preview);
   for (wxSpinCtrl* s : {m_width, m_height, m_maxDepth}) s->Bind(wxEVT_SPINCTRL, preview);
-  m_bvh->Bind(wxEVT_CHOICE, preview);
+  m_bvh->Bind(wxEVT_CHOICE, [this, preview](wxCommandEvent& e) {
+    UpdateControls();
+    preview(e);
+  });
+  m_spatialSplits->Bind(wxEVT_CHECKBOX, preview);
   m_autoIntensity->Bind(wxEVT_CHECKBOX, [this](wxCommandEvent&) {
     UpdateControls();
     UpdateAutoIntensity();
@@ -343,6 +352,7 @@ void MainFrame::UpdateControls() {
   m_saveButton->Enable(m_lastFrame != nullptr);
   m_frameButton->Enable(m_sceneLoaded);
   m_intensity->Enable(!m_autoIntensity->GetValue());
+  m_spatialSplits->Enable(kBvhNames[std::max(0, m_bvh->GetSelection())] != std::string_view("paper"));
 }
 
 void MainFrame::UpdateAutoIntensity() {
@@ -402,6 +412,7 @@ RenderSettings MainFrame::ReadSettings() const {
   s.spp = static_cast<uint32_t>(m_spp->GetValue());
   s.maxDepth = static_cast<uint32_t>(m_maxDepth->GetValue());
   s.bvh = ParseBvhMode(kBvhNames[std::max(0, m_bvh->GetSelection())]);
+  s.spatialSplits = m_spatialSplits->GetValue();
   return s;
 }
 
@@ -531,9 +542,11 @@ void MainFrame::StartRender() {
   m_elapsedTimer.Start(100);
   m_gauge->SetValue(0);
   m_elapsed->SetLabel("Starting...");
-  AppendLog(LogLevel::Info, fmt::format("rendering {} x {}, {} spp, max depth {}, bvh {}, device '{}'",
+  AppendLog(LogLevel::Info, fmt::format("rendering {} x {}, {} spp, max depth {}, bvh {}{}, device '{}'",
                                         r.settings.width, r.settings.height, r.settings.spp, r.settings.maxDepth,
-                                        BvhModeName(r.settings.bvh), r.device.empty() ? "default" : r.device));
+                                        BvhModeName(r.settings.bvh),
+                                        r.settings.spatialSplits ? " with spatial splits" : "",
+                                        r.device.empty() ? "default" : r.device));
   SetStatusText("Rendering...");
   UpdateControls();
   m_worker->Render(r);
@@ -718,6 +731,7 @@ void MainFrame::LoadSettings() {
   const wxString bvh = c.Read("/Render/Bvh", "sah");
   for (size_t i = 0; i < std::size(kBvhNames); ++i)
     if (bvh == kBvhNames[i]) m_bvh->SetSelection(static_cast<int>(i));
+  m_spatialSplits->SetValue(c.ReadBool("/Render/SpatialSplits", false));
   // Devices are remembered by name: indices change when drivers come and go.
   const std::string device = ToUtf8(c.Read("/Render/Device", ""));
   m_device->SetSelection(0);
@@ -748,6 +762,7 @@ void MainFrame::SaveSettings() {
   c.Write("/Render/Samples", static_cast<long>(m_spp->GetValue()));
   c.Write("/Render/MaxDepth", static_cast<long>(m_maxDepth->GetValue()));
   c.Write("/Render/Bvh", wxString(kBvhNames[std::max(0, m_bvh->GetSelection())]));
+  c.Write("/Render/SpatialSplits", m_spatialSplits->GetValue());
   const int device = m_device->GetSelection();
   c.Write("/Render/Device",
           device >= 1 && static_cast<size_t>(device) <= m_devices.size() ? FromUtf8(m_devices[device - 1].name)
@@ -880,7 +895,11 @@ void MainFrame::ApplyStep(const ScriptStep& step) {
     const int index = m_bvh->FindString(FromUtf8(v));
     if (index == wxNOT_FOUND) throw Error(fmt::format("--bvh: unknown mode '{}' (expected {})", v, BvhModeList()));
     m_bvh->SetSelection(index);
+    UpdateControls();
     RequestPreview();
+  } else if (o == "spatial-splits") {
+    if (v != "on" && v != "off") throw Error(fmt::format("--spatial-splits: expected on or off but got '{}'", v));
+    m_spatialSplits->SetValue(v == "on");
   } else if (o == "device") {
     SelectDevice(v);
   } else if (o == "camera-pos" || o == "camera-target" || o == "camera-up" || o == "light-pos") {

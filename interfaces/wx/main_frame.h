@@ -120,6 +120,7 @@ class MainFrame : public wxFrame {
   wxSpinCtrl* m_spp = nullptr;
   wxSpinCtrl* m_maxDepth = nullptr;
   wxChoice* m_bvh = nullptr;
+  wxCheckBox* m_spatialSplits = nullptr;
   wxChoice* m_device = nullptr;
   wxButton* m_renderButton = nullptr;
   wxButton* m_cancelButton = nullptr;

@@ -82,6 +82,13 @@ def main():
     check(r.complete and r.normal is None, "complete, and no normal pass when not asked for")
     ok, text = raises(lambda: setattr(st, "bvh", "octree"), "octree")
     check(ok, "an unknown BVH mode is refused by name (%s)" % text)
+    check(st.spatial_splits is False, "spatial splits are off by default")
+    for bvh in ("sah", "wide"):
+        st.bvh, st.spatial_splits = bvh, True
+        r2 = s.render(cam, st)
+        check(np.array_equal(np.asarray(r2.rgba), rgba) and np.array_equal(np.asarray(r2.depth), depth),
+              "the %s mode with spatial splits renders the same pixels and depths" % bvh)
+    st.bvh, st.spatial_splits = "sah", False
 
     # The GIL is free while the core renders: another thread keeps counting.
     st.width, st.height, st.spp = 320, 240, 64

@@ -309,14 +309,27 @@ TEST_F(WxErrors, UnknownOptionExitsOne) {
   EXPECT_NE(r.err.find("error: unknown option '--no-such-option'"), std::string::npos) << r.err;
 }
 
+TEST_F(WxErrors, SpatialSplitsRenderTheSameImageAndBadValuesAreRefused) {
+  // Spatial splits change the tree, not the hits: the console's image without them.
+  Result r = RunApp("--open " + Cornell() + " " + kSize + " " + kView + " " + kAppLight +
+                        " --bvh wide --spatial-splits on --render --save " + Quote(dir + "/spatial.png") +
+                        " --spatial-splits maybe --quit-after --verbose",
+                    dir);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("bvh wide with spatial splits"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("error: --spatial-splits: expected on or off but got 'maybe'"), std::string::npos) << r.err;
+  ExpectMatchesConsole(ReadPng(dir + "/spatial.png"), ReadPng(ConsoleRender(dir, ".png")));
+}
+
 TEST(WxSettings, SizeSamplesBvhAndFolderAreRemembered) {
   const std::string dir = test::TempDir("gui_settings_" + std::to_string(getpid()));
   std::filesystem::create_directories(dir + "/renders");
-  Result first = RunApp("--open " + Cornell() + " --width 48 --height 36 --spp 2 --bvh paper --render --save " +
-                            Quote(dir + "/renders/first.exr") + " --quit-after",
+  Result first = RunApp("--open " + Cornell() + " --width 48 --height 36 --spp 2 --bvh paper --spatial-splits on "
+                        "--render --save " + Quote(dir + "/renders/first.exr") + " --quit-after",
                         dir);
   ASSERT_EQ(first.code, 0) << first.err;
   const std::string ini = ReadWholeFile(dir + "/settings.ini");
+  EXPECT_NE(ini.find("SpatialSplits=1"), std::string::npos) << ini;
   EXPECT_NE(ini.find("SaveDir=" + dir + "/renders"), std::string::npos) << ini;
   EXPECT_NE(ini.find("Bvh=paper"), std::string::npos) << ini;
   EXPECT_NE(ini.find("SaveFormat=3"), std::string::npos) << ini;
