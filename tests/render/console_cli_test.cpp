@@ -221,5 +221,30 @@ TEST(ConsoleCli, BenchWritesTheContractedJsonFields) {
     EXPECT_NE(text.find(std::string("\"") + key + "\":"), std::string::npos) << key << " in " << text;
 }
 
+TEST(ConsoleCli, SpatialSplitsRenderTheSameImage) {
+  // They change the tree, not the hits: the same PNG bytes in every SAH mode.
+  const std::string dir = test::TempDir("cli_spatial");
+  const std::string view = " --width 64 --height 48 --camera-pos 278,273,-800 --camera-target 278,273,0 "
+                           "--light point:278,500,280 --spp 2 --device cpu";
+  for (const char* bvh : {"sah", "ordered", "wide"}) {
+    const std::string plain = dir + "/" + bvh + ".png", spatial = dir + "/" + bvh + "_spatial.png";
+    Result a = RunConsole("render " + Cornell() + " -o '" + plain + "' --bvh " + bvh + view);
+    Result b = RunConsole("render " + Cornell() + " -o '" + spatial + "' --bvh " + bvh + " --spatial-splits" + view);
+    ASSERT_EQ(a.code, 0) << a.err;
+    ASSERT_EQ(b.code, 0) << b.err;
+    EXPECT_EQ(ReadWholeFile(plain), ReadWholeFile(spatial)) << bvh;
+  }
+  Result info = RunConsole("info " + Cornell() + " --bvh wide --spatial-splits");
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("bvh wide (spatial splits): build"), std::string::npos) << info.out;
+  const std::string json = dir + "/bench.json";
+  Result bench = RunConsole("bench " + Cornell() + " --width 32 --height 32 --repeat 1 --trace-only --bvh wide " +
+                            "--spatial-splits --json '" + json + "'");
+  ASSERT_EQ(bench.code, 0) << bench.err;
+  const std::string text = ReadWholeFile(json);
+  EXPECT_NE(text.find("\"spatial_splits\": true"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"references\": "), std::string::npos) << text;
+}
+
 }  // namespace
 }  // namespace rg
