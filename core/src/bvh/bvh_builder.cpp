@@ -678,7 +678,7 @@ void SplitRef(const Geometry& g, const PrimRef& p, int axis, float plane, PrimRe
   }
   // Far above the rounding of the few double operations below on these
   // magnitudes, far below a float ulp of them.
-  const double eps = std::ldexp(scale, -36);
+  const double eps = scale * 0x1p-36;
   double lLo[3] = {kInf, kInf, kInf}, lHi[3] = {-kInf, -kInf, -kInf};
   double rLo[3] = {kInf, kInf, kInf}, rHi[3] = {-kInf, -kInf, -kInf};
   auto grow = [](double* lo, double* hi, const double* q) {
@@ -721,6 +721,58 @@ void SplitRef(const Geometry& g, const PrimRef& p, int axis, float plane, PrimRe
   hasRight = make(rLo, rHi, false, right);
 }
 
+// The part of reference p between planes s0 <= s1 on `axis`: bounds of the
+// triangle's vertices and edge crossings in the slab (in double, widened and
+// rounded outward as in SplitRef), clamped to p's box and the slab. False when
+// the triangle does not reach into it. Binning only: the split itself is made
+// by SplitRef.
+bool SlabPiece(const Geometry& g, const PrimRef& p, int axis, float s0, float s1, PrimRef& out) {
+  const Triangle& t = g.triangles[p.Index()];
+  double v[3][3];
+  double scale = std::max(std::fabs(double(s0)), std::fabs(double(s1)));
+  for (int k = 0; k < 3; ++k) {
+    const Vec3 q = g.vertices[t.v[k]];
+    v[k][0] = q.x;
+    v[k][1] = q.y;
+    v[k][2] = q.z;
+    scale = std::max({scale, std::fabs(v[k][0]), std::fabs(v[k][1]), std::fabs(v[k][2])});
+  }
+  const double eps = scale * 0x1p-36;
+  double lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
+  auto grow = [&](const double* q) {
+    for (int c = 0; c < 3; ++c) {
+      lo[c] = std::min(lo[c], q[c]);
+      hi[c] = std::max(hi[c], q[c]);
+    }
+  };
+  const double a0 = s0, a1 = s1;
+  for (int e = 0; e < 3; ++e) {
+    const double* u = v[e];
+    const double* w = v[e == 2 ? 0 : e + 1];
+    if (u[axis] >= a0 && u[axis] <= a1) grow(u);
+    for (const double plane : {a0, a1}) {
+      if ((u[axis] < plane && w[axis] > plane) || (u[axis] > plane && w[axis] < plane)) {
+        const double f = (plane - u[axis]) / (w[axis] - u[axis]);
+        double q[3];
+        for (int c = 0; c < 3; ++c) q[c] = u[c] + f * (w[c] - u[c]);
+        q[axis] = plane;
+        grow(q);
+      }
+    }
+  }
+  if (!(lo[0] <= hi[0])) return false;
+  out = p;
+  for (int c = 0; c < 3; ++c) {
+    out.lo[c] = std::max(RoundDown(lo[c] - eps), p.lo[c]);
+    out.hi[c] = std::min(RoundUp(hi[c] + eps), p.hi[c]);
+  }
+  out.lo[axis] = std::max(out.lo[axis], s0);
+  out.hi[axis] = std::min(out.hi[axis], s1);
+  for (int c = 0; c < 3; ++c)
+    if (!(out.lo[c] <= out.hi[c])) return false;
+  return true;
+}
+
 struct SpatialSplit {
   int axis = 0;
   float plane = 0.0f;
@@ -757,17 +809,11 @@ bool FindSpatialSplit(std::span<const PrimRef> refs, uint32_t begin, uint32_t en
         bins[first].Extend(p.Lo(), p.Hi());
         continue;
       }
-      // Cut off one bin's part at a time.
-      PrimRef rest = p;
-      bool hasRest = true;
-      for (int k = first; k < last && hasRest; ++k) {
-        PrimRef piece, next;
-        bool hasPiece;
-        SplitRef(g, rest, a, planeAt(k + 1), piece, hasPiece, next, hasRest);
-        if (hasPiece) bins[k].Extend(piece.Lo(), piece.Hi());
-        rest = next;
+      for (int k = first; k <= last; ++k) {
+        PrimRef piece;
+        if (SlabPiece(g, p, a, std::max(planeAt(k), p.lo[a]), std::min(planeAt(k + 1), p.hi[a]), piece))
+          bins[k].Extend(piece.Lo(), piece.Hi());
       }
-      if (hasRest) bins[last].Extend(rest.Lo(), rest.Hi());
     }
     float rightCost[kSpatialBins];
     uint32_t rightCount[kSpatialBins];
@@ -820,7 +866,10 @@ struct SpatialTask {
 
 // BuildTree's SAH policy with spatial splits over refs, which is resized to
 // `capacity` references and, on return, holds the leaves' references packed.
-Tree BuildTreeSpatial(std::vector<PrimRef>& refs, uint32_t capacity, const TreeOptions& options, const Geometry& g) {
+// Spatial splits are tried where the object split's children overlap by more
+// than kSpatialOverlap of max(the root's half area, sceneArea).
+Tree BuildTreeSpatial(std::vector<PrimRef>& refs, uint32_t capacity, const TreeOptions& options, const Geometry& g,
+                      float sceneArea) {
   Tree tree;
   if (refs.empty()) return tree;
   const uint32_t initial = static_cast<uint32_t>(refs.size());
@@ -835,7 +884,7 @@ Tree BuildTreeSpatial(std::vector<PrimRef>& refs, uint32_t capacity, const TreeO
   std::vector<SpatialTask> stack;
   SpatialTask root{0, 0, initial, capacity, 0, {}, {}};
   RangeBounds(refs, root.begin, root.end, root.box, root.centroids);
-  const float rootArea = HalfAreaOfBox(root.box);
+  const float rootArea = std::max(HalfAreaOfBox(root.box), sceneArea);
   stack.push_back(root);
   while (!stack.empty()) {
     const SpatialTask task = stack.back();
@@ -1151,7 +1200,7 @@ double HalfArea(const RgBvhNode& n) {
 }  // namespace
 
 BottomLevel BuildBottomLevel(std::span<const Vec3> vertices, std::span<const Triangle> triangles,
-                             uint32_t firstTriangleId, BlasSplit split) {
+                             uint32_t firstTriangleId, BlasSplit split, float spatialArea) {
   Filtered f = FilterTriangles(vertices, triangles);
   TreeOptions options;
   options.policy = split == BlasSplit::Median ? Policy::Median : Policy::Sah;
@@ -1162,7 +1211,8 @@ BottomLevel BuildBottomLevel(std::span<const Vec3> vertices, std::span<const Tri
   if (split == BlasSplit::SahSpatial) {
     const uint64_t capacity =
         std::min<uint64_t>(kMaxMeshTriangles, kept + static_cast<uint64_t>(double(kept) * kSpatialReferenceBudget));
-    tree = BuildTreeSpatial(f.prims, static_cast<uint32_t>(capacity), options, Geometry{vertices, triangles});
+    tree = BuildTreeSpatial(f.prims, static_cast<uint32_t>(capacity), options, Geometry{vertices, triangles},
+                            spatialArea);
   } else {
     tree = BuildTree(f.prims, options);
   }

@@ -66,9 +66,14 @@ inline constexpr float kMaxCoordinate = 1e18f;
 
 /// Builds a bottom level over `triangles`, whose vertex indices point into
 /// `vertices` (object space). Degenerate, non-finite and out-of-range triangles are left out
-/// and counted; they never enter a bounding box.
+/// and counted; they never enter a bounding box. With SahSpatial, a node tries
+/// spatial splits where its object split's children overlap by more than
+/// 1e-3 of the larger of the level's root half area and `spatialArea` (the
+/// scene's, for a mesh that is one part of it: as SBVH measures overlap
+/// against the scene root, a small mesh does not spend its build cutting
+/// triangles that are small at the scene's scale).
 BottomLevel BuildBottomLevel(std::span<const Vec3> vertices, std::span<const Triangle> triangles,
-                             uint32_t firstTriangleId, BlasSplit split = BlasSplit::Sah);
+                             uint32_t firstTriangleId, BlasSplit split = BlasSplit::Sah, float spatialArea = 0.0f);
 
 /// Paper mode has no bottom level: the usable triangles in load order, no nodes.
 BottomLevel GatherTriangles(std::span<const Vec3> vertices, std::span<const Triangle> triangles,

@@ -103,6 +103,15 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   const bvh::BlasSplit split = spatial ? bvh::BlasSplit::SahSpatial : bvh::BlasSplit::Sah;
   // Cache keys: the mode, and levels with spatial splits apart from those without.
   const auto levelKey = [&](BvhMode m) { return static_cast<int>(m) + (spatial ? 16 : 0); };
+  // Spatial splits weigh overlap against the scene's size (bvh::BuildBottomLevel).
+  float sceneArea = 0.0f;
+  if (spatial) {
+    const Bounds world = scene.WorldBounds();
+    if (world.Valid()) {
+      const Vec3 e = world.Extent();
+      sceneArea = e.x * e.y + e.y * e.z + e.z * e.x;
+    }
+  }
   for (size_t i = 0; i < instances.size(); ++i)
     if (instances[i].mesh >= meshes.size())
       throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
@@ -137,7 +146,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
       auto entry = std::make_shared<CachedMesh>();
       entry->version = mesh.version;
       entry->level = levelMode == BvhMode::Sah
-                         ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, split)
+                         ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, split, sceneArea)
                          : bvh::GatherTriangles(vertices, tris, mesh.firstTriangle);
       cached = std::move(entry);
       ++stats.meshesRebuilt;
