@@ -132,10 +132,12 @@ def median_runs(rows, key):
 
 def plot_embree(rows, path, device):
     # Repeated runs of the same scene, size and mode: the median of each figure.
-    rows = median_runs(rows, lambda r: (scene_label(r), r["width"], r["height"], r["bvh"]))
+    rows = median_runs(rows, lambda r: (scene_label(r), r["width"], r["height"], r["bvh"],
+                                        bool(r.get("spatial_splits"))))
     runs = sorted({r["runs"] for r in rows})
-    rows = sorted(rows, key=lambda r: (scene_label(r), r["width"] * r["height"]))
-    labels = [f"{scene_label(r)}\n{r['width']}x{r['height']} {r['bvh']}" for r in rows]
+    rows = sorted(rows, key=lambda r: (scene_label(r), r["width"] * r["height"], bool(r.get("spatial_splits"))))
+    labels = [f"{scene_label(r)}\n{r['width']}x{r['height']} {r['bvh']}" + ("\n+spatial" if r.get("spatial_splits")
+                                                                            else "") for r in rows]
     series = [("embree 1 thread", "embree_1t_{}_mrays_s"), ("embree 2 threads", "embree_2t_{}_mrays_s"),
               ("ours, Trace (host clock)", "ours_{}_mrays_s")]
     fig, axes = plt.subplots(1, 2, figsize=(max(10, 2.2 * len(rows) + 4), 5.5))
@@ -155,17 +157,32 @@ def plot_embree(rows, path, device):
     fig.suptitle(f"Embree {rows[0].get('embree_version', '')} (robust, one ray per call) vs ours on {device}, "
                  f"1 ray per pixel centre; medians of {'/'.join(map(str, runs))} runs")
     caption(fig, "Under each group: false misses per million primary rays (fm) or shadow disagreements per million "
-                 "(dis) of our hits against Embree's on the same rays. " + rows[0].get("ours_timing", ""))
+                 "(dis) of our hits against Embree's on the same rays; +spatial: our bottom levels built with "
+                 "spatial splits. " + rows[0].get("ours_timing", ""))
     save(fig, path)
 
 
 def plot_embree_build(rows, path, device):
     # Every embree run builds each scene once per BVH mode: the median over all of them.
+    # Builds with spatial splits (rows of runs with --spatial-splits), per scene and traced mode.
+    spatial = {}
+    for r in rows:
+        if r.get("ours_spatial_bvh") and r.get("ours_spatial_bvh_build_ms_median") is not None:
+            spatial.setdefault((scene_label(r), r["ours_spatial_bvh"]), []).append(r["ours_spatial_bvh_build_ms_median"])
     rows = sorted(median_runs(rows, scene_label), key=lambda r: r["triangles"])
+    for r in rows:
+        for mode in ("wide", "ordered", "sah"):
+            if (scene_label(r), mode) in spatial:
+                r["spatial_build_ms"] = statistics.median(spatial[(scene_label(r), mode)])
+                r["spatial_mode"] = mode
+                break
     labels = [f"{scene_label(r)}\n{r['triangles']} tris\n{r['runs']} runs" for r in rows]
     series = [("ours sah", "ours_build_ms_median"), ("embree medium", "embree_medium_build_ms_median"),
               ("embree high", "embree_high_build_ms_median"),
               ("embree high, robust", "embree_high_robust_build_ms_median")]
+    if any("spatial_build_ms" in r for r in rows):
+        mode = next(r["spatial_mode"] for r in rows if "spatial_mode" in r)
+        series.insert(1, (f"ours {mode}, spatial splits (BVH only)", "spatial_build_ms"))
     fig, ax = plt.subplots(figsize=(max(7, 1.6 * len(rows) + 3), 5))
     width = 0.8 / len(series)
     for k, (name, field) in enumerate(series):

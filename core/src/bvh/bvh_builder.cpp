@@ -552,6 +552,39 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
             mid = MedianSplit(prims, task.begin, task.end, widest);
           break;
         case Policy::Sah: {
+          if (count == 2 && task.depth < kMaxSahDepth && !coincident) {
+            // A third of all nodes. Binning two centroids puts one in bin 0
+            // and the other in the last on every axis where they differ, so
+            // FindSahSplitSmall's answer is the first such axis (whose bin
+            // scale is finite): the same split and cost, without the binner.
+            int axis = -1;
+            for (int a = 0; a < 3 && axis < 0; ++a) {
+              const float extent = cHi[a] - cLo[a];
+              if (extent > 0.0f && std::isfinite(static_cast<float>(kSahBins) / extent)) axis = a;
+            }
+            if (axis >= 0) {
+              PrimRef* p = prims.data() + task.begin;
+              const bool swap = !(CentroidOn(p[0], axis) < CentroidOn(p[1], axis));
+              const AreaScale area(task.box);
+              Aabb a0, a1;
+              a0.Extend(p[0].Lo(), p[0].Hi());
+              a1.Extend(p[1].Lo(), p[1].Hi());
+              const double cost = swap ? area.Cost(area(a1) * 1.0f + area(a0) * 1.0f)
+                                       : area.Cost(area(a0) * 1.0f + area(a1) * 1.0f);
+              if (cost >= kIntersectionCost * count && count <= options.maxLeaf) {
+                leaf = true;
+              } else {
+                if (swap) std::swap(p[0], p[1]);
+                left.box.Extend(p[0].Lo(), p[0].Hi());
+                right.box.Extend(p[1].Lo(), p[1].Hi());
+                left.centroids.Extend(p[0].Centroid2());
+                right.centroids.Extend(p[1].Centroid2());
+                mid = task.begin + 1;
+                bounded = true;
+              }
+              break;
+            }
+          }
           const Binner binner(task.centroids);
           SahSplit split;
           if (task.depth >= kMaxSahDepth) {
@@ -626,7 +659,8 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
 // Spatial bins per axis.
 constexpr int kSpatialBins = 16;
 // Spatial splits are tried only where the object split's children overlap by
-// more than this fraction of the root's area (the paper's alpha). The paper's
+// more than this fraction of the root's (or the scene's, if larger) half area:
+// the paper's alpha. The paper's
 // 1e-5 built Sponza's merged level in 1.7 s for the same speed per ray as 1e-3
 // in 0.43 s (1.20 to 1.30 times the rays of the plain SAH tree, wide walk on
 // PoCL; 1e-2: 1.20 to 1.25); 32 bins instead of 16 doubled the build for no
