@@ -176,7 +176,7 @@ def plot_embree_build(rows, path, device):
                 r["spatial_build_ms"] = statistics.median(spatial[(scene_label(r), mode)])
                 r["spatial_mode"] = mode
                 break
-    labels = [f"{scene_label(r)}\n{r['triangles']} tris\n{r['runs']} runs" for r in rows]
+    labels = [f"{scene_label(r)}\n{int(r['triangles'])} tris\n{r['runs']} runs" for r in rows]
     series = [("ours sah", "ours_build_ms_median"), ("embree medium", "embree_medium_build_ms_median"),
               ("embree high", "embree_high_build_ms_median"),
               ("embree high, robust", "embree_high_robust_build_ms_median")]
