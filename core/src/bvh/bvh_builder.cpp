@@ -185,6 +185,46 @@ struct Tree {
   std::vector<BuildNode> nodes;
   uint64_t leaves = 0;
   uint32_t maxDepth = 0;
+
+  void AddLeaf(uint32_t node, uint32_t first, uint32_t count, uint32_t depth) {
+    nodes[node].first = first;
+    nodes[node].count = count;
+    ++leaves;
+    maxDepth = std::max(maxDepth, depth);
+  }
+  // Appends the two children of `parent`; returns the left one's index (the right follows).
+  uint32_t AddChildren(uint32_t parent) {
+    const auto left = static_cast<uint32_t>(nodes.size());
+    nodes.emplace_back();
+    nodes.emplace_back();
+    nodes[parent].left = left;
+    nodes[parent].right = left + 1;
+    return left;
+  }
+};
+
+void SetBox(BuildNode& node, const Aabb& box) {
+  float lo[4], hi[4];
+  Store(lo, box.lo);
+  Store(hi, box.hi);
+  std::copy(lo, lo + 3, node.lo);
+  std::copy(hi, hi + 3, node.hi);
+}
+
+// A task's centroid bounds, the axis along which they spread widest, and
+// whether every centroid is the same point.
+struct CentroidSpread {
+  float lo[4], hi[4];
+  int widest = 0;
+  bool coincident = false;
+
+  explicit CentroidSpread(const Aabb& centroids) {
+    Store(lo, centroids.lo);
+    Store(hi, centroids.hi);
+    for (int a = 1; a < 3; ++a)
+      if (hi[a] - lo[a] > hi[widest] - lo[widest]) widest = a;
+    coincident = !(hi[widest] - lo[widest] > 0.0f);
+  }
 };
 
 // Maps (doubled) centroids to bins on all three axes at once. The partition
@@ -518,22 +558,13 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
     const Task task = stack.back();
     stack.pop_back();
     const uint32_t count = task.end - task.begin;
-    {
-      BuildNode& node = tree.nodes[task.node];
-      float lo[4], hi[4];
-      Store(lo, task.box.lo);
-      Store(hi, task.box.hi);
-      std::copy(lo, lo + 3, node.lo);
-      std::copy(hi, hi + 3, node.hi);
-    }
+    SetBox(tree.nodes[task.node], task.box);
 
-    float cLo[4], cHi[4];
-    Store(cLo, task.centroids.lo);
-    Store(cHi, task.centroids.hi);
-    int widest = 0;
-    for (int a = 1; a < 3; ++a)
-      if (cHi[a] - cLo[a] > cHi[widest] - cLo[widest]) widest = a;
-    const bool coincident = !(cHi[widest] - cLo[widest] > 0.0f);
+    const CentroidSpread spread(task.centroids);
+    const float* cLo = spread.lo;
+    const float* cHi = spread.hi;
+    const int widest = spread.widest;
+    const bool coincident = spread.coincident;
 
     Task left{0, task.begin, task.begin, task.depth + 1, {}, {}};
     Task right{0, task.end, task.end, task.depth + 1, {}, {}};
@@ -621,11 +652,7 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
     }
 
     if (leaf) {
-      BuildNode& node = tree.nodes[task.node];
-      node.first = task.begin;
-      node.count = count;
-      ++tree.leaves;
-      tree.maxDepth = std::max(tree.maxDepth, task.depth);
+      tree.AddLeaf(task.node, task.begin, count, task.depth);
       continue;
     }
     left.end = right.begin = mid;
@@ -633,12 +660,8 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
       RangeBounds(prims, left.begin, left.end, left.box, left.centroids);
       RangeBounds(prims, right.begin, right.end, right.box, right.centroids);
     }
-    left.node = static_cast<uint32_t>(tree.nodes.size());
+    left.node = tree.AddChildren(task.node);
     right.node = left.node + 1;
-    tree.nodes.emplace_back();
-    tree.nodes.emplace_back();
-    tree.nodes[task.node].left = left.node;
-    tree.nodes[task.node].right = right.node;
     // Left on top of the stack: its primitives are the ones just touched.
     stack.push_back(right);
     stack.push_back(left);
@@ -694,15 +717,12 @@ float RoundUp(double x) {
   return static_cast<double>(f) < x ? StepUp(f) : f;
 }
 
-// Cuts reference p at `plane` on `axis`: the bounds of the triangle's part on
-// each side (from its edges' crossings, in double, widened and rounded outward
-// so that they hold every point of it there), each clamped to p's box and to
-// its side of the plane. A side the triangle does not reach comes back empty.
-void SplitRef(const Geometry& g, const PrimRef& p, int axis, float plane, PrimRef& left, bool& hasLeft,
-              PrimRef& right, bool& hasRight) {
+// The vertices of p's triangle in double; returns the widening that bounds
+// computed from them get: far above the rounding of the few double operations
+// on these magnitudes (and `plane`'s), far below a float ulp of them.
+double TriangleVertices(const Geometry& g, const PrimRef& p, double plane, double (&v)[3][3]) {
   const Triangle& t = g.triangles[p.Index()];
-  double v[3][3];
-  double scale = std::fabs(double(plane));
+  double scale = std::fabs(plane);
   for (int k = 0; k < 3; ++k) {
     const Vec3 q = g.vertices[t.v[k]];
     v[k][0] = q.x;
@@ -710,101 +730,83 @@ void SplitRef(const Geometry& g, const PrimRef& p, int axis, float plane, PrimRe
     v[k][2] = q.z;
     scale = std::max({scale, std::fabs(v[k][0]), std::fabs(v[k][1]), std::fabs(v[k][2])});
   }
-  // Far above the rounding of the few double operations below on these
-  // magnitudes, far below a float ulp of them.
-  const double eps = scale * 0x1p-36;
-  double lLo[3] = {kInf, kInf, kInf}, lHi[3] = {-kInf, -kInf, -kInf};
-  double rLo[3] = {kInf, kInf, kInf}, rHi[3] = {-kInf, -kInf, -kInf};
-  auto grow = [](double* lo, double* hi, const double* q) {
-    for (int c = 0; c < 3; ++c) {
-      lo[c] = std::min(lo[c], q[c]);
-      hi[c] = std::max(hi[c], q[c]);
-    }
-  };
-  const double pl = plane;
-  for (int e = 0; e < 3; ++e) {
-    const double* a = v[e];
-    const double* b = v[e == 2 ? 0 : e + 1];
-    if (a[axis] <= pl) grow(lLo, lHi, a);
-    if (a[axis] >= pl) grow(rLo, rHi, a);
-    if ((a[axis] < pl && b[axis] > pl) || (a[axis] > pl && b[axis] < pl)) {
-      const double f = (pl - a[axis]) / (b[axis] - a[axis]);
-      double q[3];
-      for (int c = 0; c < 3; ++c) q[c] = a[c] + f * (b[c] - a[c]);
-      q[axis] = pl;
-      grow(lLo, lHi, q);
-      grow(rLo, rHi, q);
-    }
-  }
-  auto make = [&](const double* lo, const double* hi, bool isLeft, PrimRef& out) {
-    if (!(lo[0] <= hi[0])) return false;
-    out = p;
-    for (int c = 0; c < 3; ++c) {
-      out.lo[c] = std::max(RoundDown(lo[c] - eps), p.lo[c]);
-      out.hi[c] = std::min(RoundUp(hi[c] + eps), p.hi[c]);
-    }
-    if (isLeft)
-      out.hi[axis] = std::min(out.hi[axis], plane);
-    else
-      out.lo[axis] = std::max(out.lo[axis], plane);
-    for (int c = 0; c < 3; ++c)
-      if (!(out.lo[c] <= out.hi[c])) return false;
-    return true;
-  };
-  hasLeft = make(lLo, lHi, true, left);
-  hasRight = make(rLo, rHi, false, right);
+  return scale * 0x1p-36;
 }
 
-// The part of reference p between planes s0 <= s1 on `axis`: bounds of the
-// triangle's vertices and edge crossings in the slab (in double, widened and
-// rounded outward as in SplitRef), clamped to p's box and the slab. False when
-// the triangle does not reach into it. Binning only: the split itself is made
-// by SplitRef.
-bool SlabPiece(const Geometry& g, const PrimRef& p, int axis, float s0, float s1, PrimRef& out) {
-  const Triangle& t = g.triangles[p.Index()];
-  double v[3][3];
-  double scale = std::max(std::fabs(double(s0)), std::fabs(double(s1)));
-  for (int k = 0; k < 3; ++k) {
-    const Vec3 q = g.vertices[t.v[k]];
-    v[k][0] = q.x;
-    v[k][1] = q.y;
-    v[k][2] = q.z;
-    scale = std::max({scale, std::fabs(v[k][0]), std::fabs(v[k][1]), std::fabs(v[k][2])});
+void Grow(double* lo, double* hi, const double* q) {
+  for (int c = 0; c < 3; ++c) {
+    lo[c] = std::min(lo[c], q[c]);
+    hi[c] = std::max(hi[c], q[c]);
   }
-  const double eps = scale * 0x1p-36;
-  double lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
-  auto grow = [&](const double* q) {
-    for (int c = 0; c < 3; ++c) {
-      lo[c] = std::min(lo[c], q[c]);
-      hi[c] = std::max(hi[c], q[c]);
-    }
-  };
-  const double a0 = s0, a1 = s1;
-  for (int e = 0; e < 3; ++e) {
-    const double* u = v[e];
-    const double* w = v[e == 2 ? 0 : e + 1];
-    if (u[axis] >= a0 && u[axis] <= a1) grow(u);
-    for (const double plane : {a0, a1}) {
-      if ((u[axis] < plane && w[axis] > plane) || (u[axis] > plane && w[axis] < plane)) {
-        const double f = (plane - u[axis]) / (w[axis] - u[axis]);
-        double q[3];
-        for (int c = 0; c < 3; ++c) q[c] = u[c] + f * (w[c] - u[c]);
-        q[axis] = plane;
-        grow(q);
-      }
-    }
-  }
+}
+
+// Where edge u-w crosses `plane` on `axis` strictly between its ends: grows
+// every box given (lo, hi pairs) by that point.
+template <typename... Boxes>
+void GrowByCrossing(const double* u, const double* w, int axis, double plane, Boxes... boxes) {
+  if (!((u[axis] < plane && w[axis] > plane) || (u[axis] > plane && w[axis] < plane))) return;
+  const double f = (plane - u[axis]) / (w[axis] - u[axis]);
+  double q[3];
+  for (int c = 0; c < 3; ++c) q[c] = u[c] + f * (w[c] - u[c]);
+  q[axis] = plane;
+  (Grow(boxes.first, boxes.second, q), ...);
+}
+
+// out = p with the box [lo - eps, hi + eps] rounded outward to float, clamped
+// to p's box and to [from, to] on `axis`; false when that is empty.
+bool MakePart(const PrimRef& p, const double* lo, const double* hi, double eps, int axis, float from, float to,
+              PrimRef& out) {
   if (!(lo[0] <= hi[0])) return false;
   out = p;
   for (int c = 0; c < 3; ++c) {
     out.lo[c] = std::max(RoundDown(lo[c] - eps), p.lo[c]);
     out.hi[c] = std::min(RoundUp(hi[c] + eps), p.hi[c]);
   }
-  out.lo[axis] = std::max(out.lo[axis], s0);
-  out.hi[axis] = std::min(out.hi[axis], s1);
+  out.lo[axis] = std::max(out.lo[axis], from);
+  out.hi[axis] = std::min(out.hi[axis], to);
   for (int c = 0; c < 3; ++c)
     if (!(out.lo[c] <= out.hi[c])) return false;
   return true;
+}
+
+// Cuts reference p at `plane` on `axis`: each side gets the bounds of the
+// triangle's part there (its vertices on that side and the edges' crossings),
+// clamped to p's box and to its side of the plane (MakePart). A side the
+// triangle does not reach comes back empty.
+void SplitRef(const Geometry& g, const PrimRef& p, int axis, float plane, PrimRef& left, bool& hasLeft,
+              PrimRef& right, bool& hasRight) {
+  double v[3][3];
+  const double pl = plane;
+  const double eps = TriangleVertices(g, p, pl, v);
+  double lLo[3] = {kInf, kInf, kInf}, lHi[3] = {-kInf, -kInf, -kInf};
+  double rLo[3] = {kInf, kInf, kInf}, rHi[3] = {-kInf, -kInf, -kInf};
+  for (int e = 0; e < 3; ++e) {
+    const double* a = v[e];
+    if (a[axis] <= pl) Grow(lLo, lHi, a);
+    if (a[axis] >= pl) Grow(rLo, rHi, a);
+    GrowByCrossing(a, v[e == 2 ? 0 : e + 1], axis, pl, std::pair{lLo, lHi}, std::pair{rLo, rHi});
+  }
+  hasLeft = MakePart(p, lLo, lHi, eps, axis, -kInf, plane, left);
+  hasRight = MakePart(p, rLo, rHi, eps, axis, plane, kInf, right);
+}
+
+// The part of reference p between planes s0 <= s1 on `axis` (its vertices in
+// the slab and the edges' crossings of both planes, MakePart as in SplitRef);
+// false when the triangle does not reach into it. Binning only: the split
+// itself is made by SplitRef.
+bool SlabPiece(const Geometry& g, const PrimRef& p, int axis, float s0, float s1, PrimRef& out) {
+  double v[3][3];
+  const double a0 = s0, a1 = s1;
+  const double eps = TriangleVertices(g, p, std::max(std::fabs(a0), std::fabs(a1)), v);
+  double lo[3] = {kInf, kInf, kInf}, hi[3] = {-kInf, -kInf, -kInf};
+  for (int e = 0; e < 3; ++e) {
+    const double* u = v[e];
+    const double* w = v[e == 2 ? 0 : e + 1];
+    if (u[axis] >= a0 && u[axis] <= a1) Grow(lo, hi, u);
+    GrowByCrossing(u, w, axis, a0, std::pair{lo, hi});
+    GrowByCrossing(u, w, axis, a1, std::pair{lo, hi});
+  }
+  return MakePart(p, lo, hi, eps, axis, s0, s1, out);
 }
 
 struct SpatialSplit {
@@ -924,21 +926,10 @@ Tree BuildTreeSpatial(std::vector<PrimRef>& refs, uint32_t capacity, const TreeO
     const SpatialTask task = stack.back();
     stack.pop_back();
     const uint32_t count = task.end - task.begin;
-    {
-      BuildNode& node = tree.nodes[task.node];
-      float lo[4], hi[4];
-      Store(lo, task.box.lo);
-      Store(hi, task.box.hi);
-      std::copy(lo, lo + 3, node.lo);
-      std::copy(hi, hi + 3, node.hi);
-    }
-    float cLo[4], cHi[4];
-    Store(cLo, task.centroids.lo);
-    Store(cHi, task.centroids.hi);
-    int widest = 0;
-    for (int a = 1; a < 3; ++a)
-      if (cHi[a] - cLo[a] > cHi[widest] - cLo[widest]) widest = a;
-    const bool coincident = !(cHi[widest] - cLo[widest] > 0.0f);
+    SetBox(tree.nodes[task.node], task.box);
+    const CentroidSpread spread(task.centroids);
+    const int widest = spread.widest;
+    const bool coincident = spread.coincident;
 
     SpatialTask left{0, task.begin, task.begin, 0, task.depth + 1, {}, {}};
     SpatialTask right{0, task.end, task.end, task.spare, task.depth + 1, {}, {}};
@@ -1051,11 +1042,7 @@ Tree BuildTreeSpatial(std::vector<PrimRef>& refs, uint32_t capacity, const TreeO
     }
 
     if (leaf) {
-      BuildNode& node = tree.nodes[task.node];
-      node.first = task.begin;
-      node.count = count;
-      ++tree.leaves;
-      tree.maxDepth = std::max(tree.maxDepth, task.depth);
+      tree.AddLeaf(task.node, task.begin, count, task.depth);
       continue;
     }
     if (!spatialDone) {
@@ -1074,12 +1061,8 @@ Tree BuildTreeSpatial(std::vector<PrimRef>& refs, uint32_t capacity, const TreeO
         RangeBounds(refs, right.begin, right.end, right.box, right.centroids);
       }
     }
-    left.node = static_cast<uint32_t>(tree.nodes.size());
+    left.node = tree.AddChildren(task.node);
     right.node = left.node + 1;
-    tree.nodes.emplace_back();
-    tree.nodes.emplace_back();
-    tree.nodes[task.node].left = left.node;
-    tree.nodes[task.node].right = right.node;
     stack.push_back(right);
     stack.push_back(left);
   }
