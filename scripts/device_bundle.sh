@@ -47,4 +47,9 @@ if [ -n "${RG_AB_REF:-}" ]; then
   git -C "$root" archive --format=tar "$RG_AB_REF" kernels | tar -x -C "$out/ab"
   git -C "$root" rev-parse --short "$RG_AB_REF" >"$out/ab/REF"
 fi
+# The commit the binaries were built from, which the GPU run prints first: a
+# call that carries a stale bundle says so instead of timing old kernels.
+rev="$(git -C "$(dirname "$build")" rev-parse --short HEAD 2>/dev/null || git -C "$root" rev-parse --short HEAD)"
+echo "$rev" >"$out/REV"
 du -sh "$out"
+echo "bundle of $rev written to $out: carry .device from that checkout"

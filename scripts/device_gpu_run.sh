@@ -25,7 +25,8 @@ done
 export LD_LIBRARY_PATH="$d/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 export RG_TEST_SOURCE_DIR="$root" RENDERGIRL_CACHE_DIR="$root/.rgcache" RG_TEST_CONSOLE="$d/bin/rendergirl"
 rg="$d/bin/rendergirl"
-{ nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv; "$rg" devices; } 2>&1 | tee "$out/devices.txt"
+{ echo "bundle built from $(cat "$d/REV" 2>/dev/null || echo 'an unknown commit (no .device/REV)')"
+  nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv; "$rg" devices; } 2>&1 | tee "$out/devices.txt"
 
 # Adds FIELD = VALUE (a JSON value) to the one JSON row on stdin.
 tag_row() {  # FIELD VALUE
