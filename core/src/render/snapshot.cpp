@@ -196,14 +196,14 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   std::vector<const bvh::BottomLevel*> used;
   for (uint32_t m = 0; m < levels.size(); ++m) used.push_back(meshMerged[m] ? nullptr : levels[m]);
   if (mergedLevel) used.push_back(mergedLevel);
-  uint64_t keptTriangles = 0, distinctTriangles = 0;
+  uint64_t references = 0, distinctTriangles = 0;
   for (const bvh::BottomLevel* level : used)
     if (level) {
-      keptTriangles += level->triangles.size();
+      references += level->triangles.size();
       distinctTriangles += level->keptTriangles;
     }
   snap.meshes.reserve(used.size());
-  snap.triangles.reserve(keptTriangles);
+  snap.triangles.reserve(references);
   for (const bvh::BottomLevel* level : used) {
     if (!level) {
       snap.meshes.push_back(RgMesh{0, 0, 0, 0});
@@ -232,9 +232,9 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
     stats.skippedDegenerate += level->skippedDegenerate;
     stats.skippedNonFinite += level->skippedNonFinite;
     stats.skippedOutOfRange += level->skippedOutOfRange;
-    if (keptTriangles > 0)
+    if (references > 0)
       stats.bottomSahCost +=
-          level->sahCost * static_cast<double>(level->triangles.size()) / static_cast<double>(keptTriangles);
+          level->sahCost * static_cast<double>(level->triangles.size()) / static_cast<double>(references);
   }
 
   std::vector<Bounds> instanceBounds(instances.size() + (mergedLevel ? 1 : 0));
