@@ -328,8 +328,9 @@ TEST_F(DeviceMulti, EveryDeviceFailingThrowsAndReleasesEverything) {
 }
 
 // Another thread cancels once the first band has been reported: every device
-// stops within a launch, rows show either the full samples or none, and the
-// renderer renders the whole image again afterwards.
+// stops within a launch, each row shows either its band's samples so far,
+// divided by their count, or none, and the renderer renders the whole image
+// again afterwards.
 TEST_F(DeviceMulti, CancelFromAnotherThreadStopsEveryDevice) {
   RenderSettings s = SmallSettings();
   s.spp = 256;  // far more work than the cancel lets through
@@ -356,8 +357,11 @@ TEST_F(DeviceMulti, CancelFromAnotherThreadStopsEveryDevice) {
   size_t rendered = 0;
   for (uint32_t y = 0; y < 48; ++y) {
     const float alpha = f.rgba[(static_cast<size_t>(y) * 64) * 4 + 3];
-    EXPECT_TRUE(alpha == 0.0f || alpha == 1.0f) << "row " << y << " alpha " << alpha;
-    rendered += alpha == 1.0f;
+    // A band stopped after n samples holds alpha n * (1 / n) in float, which
+    // is 1 or, for 38 of the n up to 256 (41, 47, 55, ...), 1 - 2^-24.
+    const bool resolved = alpha == 1.0f || alpha == 1.0f - 0x1p-24f;
+    EXPECT_TRUE(alpha == 0.0f || resolved) << "row " << y << " alpha " << alpha;
+    rendered += resolved;
   }
   EXPECT_LT(rendered, 48u);
   EXPECT_EQ(s_multi->Devices().size(), 2u);
