@@ -233,15 +233,20 @@ struct Binner {
   F4 base, scale;
   bool usable[3];
 
+  // An axis can be binned when the centroids spread along it and the bin
+  // scale kSahBins / extent is finite.
+  static bool Usable(float extent) {
+    return extent > 0.0f && std::isfinite(static_cast<float>(kSahBins) / extent);
+  }
+
   explicit Binner(const Aabb& centroids) {
     float lo[4], hi[4], k[4] = {0, 0, 0, 0};
     Store(lo, centroids.lo);
     Store(hi, centroids.hi);
     for (int a = 0; a < 3; ++a) {
       const float extent = hi[a] - lo[a];
-      const float s = extent > 0.0f ? static_cast<float>(kSahBins) / extent : 0.0f;
-      usable[a] = extent > 0.0f && std::isfinite(s);
-      k[a] = usable[a] ? s : 0.0f;
+      usable[a] = Usable(extent);
+      k[a] = usable[a] ? static_cast<float>(kSahBins) / extent : 0.0f;
     }
     base = Set(lo[0], lo[1], lo[2]);
     scale = Load(k);
@@ -589,10 +594,8 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
             // FindSahSplitSmall's answer is the first such axis (whose bin
             // scale is finite): the same split and cost, without the binner.
             int axis = -1;
-            for (int a = 0; a < 3 && axis < 0; ++a) {
-              const float extent = cHi[a] - cLo[a];
-              if (extent > 0.0f && std::isfinite(static_cast<float>(kSahBins) / extent)) axis = a;
-            }
+            for (int a = 0; a < 3 && axis < 0; ++a)
+              if (Binner::Usable(cHi[a] - cLo[a])) axis = a;
             if (axis >= 0) {
               PrimRef* p = prims.data() + task.begin;
               const bool swap = !(CentroidOn(p[0], axis) < CentroidOn(p[1], axis));
@@ -600,8 +603,7 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
               Aabb a0, a1;
               a0.Extend(p[0].Lo(), p[0].Hi());
               a1.Extend(p[1].Lo(), p[1].Hi());
-              const double cost = swap ? area.Cost(area(a1) * 1.0f + area(a0) * 1.0f)
-                                       : area.Cost(area(a0) * 1.0f + area(a1) * 1.0f);
+              const double cost = area.Cost(area(a0) + area(a1));  // either order: + commutes
               if (cost >= kIntersectionCost * count && count <= options.maxLeaf) {
                 leaf = true;
               } else {
@@ -882,13 +884,13 @@ bool FindSpatialSplit(std::span<const PrimRef> refs, uint32_t begin, uint32_t en
 
 // Half area of the intersection of two boxes (0 when they do not overlap).
 float OverlapArea(const Aabb& a, const Aabb& b) {
-  float lo[4], hi[4];
-  Store(lo, Max(a.lo, b.lo));
-  Store(hi, Min(a.hi, b.hi));
+  const F4 lo = Max(a.lo, b.lo), hi = Min(a.hi, b.hi);
+  float l[4], h[4];
+  Store(l, lo);
+  Store(h, hi);
   for (int k = 0; k < 3; ++k)
-    if (!(lo[k] <= hi[k])) return 0.0f;
-  const float ex = hi[0] - lo[0], ey = hi[1] - lo[1], ez = hi[2] - lo[2];
-  return ex * ey + ey * ez + ez * ex;
+    if (!(l[k] <= h[k])) return 0.0f;
+  return HalfAreaOf(hi - lo);
 }
 
 float HalfAreaOfBox(const Aabb& b) {
@@ -899,6 +901,69 @@ struct SpatialTask {
   uint32_t node, begin, end, spare, depth;
   Aabb box, centroids;
 };
+
+// Splits refs[task.begin, task.end) at the spatial plane: left gets the
+// references wholly at or below it, right those wholly at or above it, and a
+// reference that straddles it is cut, one part each side. Both sides are
+// written back with room to spare in proportion to their sizes, and left and
+// right get their ranges, boxes and centroid bounds. False, with refs
+// untouched, when the cut leaves a side empty or does not fit the task's room.
+bool PartitionSpatial(std::vector<PrimRef>& refs, const SpatialTask& task, const SpatialSplit& spatial,
+                      const Geometry& g, Scratch& scratch, SpatialTask& left, SpatialTask& right) {
+  const int a = spatial.axis;
+  const float plane = spatial.plane;
+  uint32_t nl = 0, nr = 0;
+  for (uint32_t i = task.begin; i < task.end; ++i) {
+    const PrimRef& p = refs[i];
+    if (p.hi[a] <= plane) ++nl;
+    else if (p.lo[a] >= plane) ++nr;
+    else { ++nl; ++nr; }
+  }
+  if (nl == 0 || nr == 0 || nl + nr > task.spare - task.begin) return false;
+  PrimRef* out = scratch.prims.data();
+  uint32_t l = 0, r = nl;
+  for (uint32_t i = task.begin; i < task.end; ++i) {
+    const PrimRef& p = refs[i];
+    if (p.hi[a] <= plane) {
+      out[l++] = p;
+    } else if (p.lo[a] >= plane) {
+      out[r++] = p;
+    } else {
+      PrimRef lp, rp;
+      bool hasL, hasR;
+      SplitRef(g, p, a, plane, lp, hasL, rp, hasR);
+      if (!hasL && !hasR) {
+        out[l++] = p;  // cannot happen with the widened bounds; keep the whole reference
+        continue;
+      }
+      if (hasL) out[l++] = lp;
+      if (hasR) out[r++] = rp;
+    }
+  }
+  // A cut whose left part came out empty left a gap: close it.
+  const uint32_t nL = l, nR = r - nl;
+  if (l < nl) std::copy(out + nl, out + r, out + l);
+  if (nL == 0 || nR == 0) return false;
+  const uint32_t room = (task.spare - task.begin) - (nL + nR);
+  const uint32_t roomL = static_cast<uint32_t>(uint64_t(room) * nL / (nL + nR));
+  left.end = task.begin + nL;
+  left.spare = left.end + roomL;
+  right.begin = left.spare;
+  right.end = right.begin + nR;
+  left.box = left.centroids = Aabb();
+  right.box = right.centroids = Aabb();
+  for (uint32_t k = 0; k < nL; ++k) {
+    refs[task.begin + k] = out[k];
+    left.box.Extend(out[k].Lo(), out[k].Hi());
+    left.centroids.Extend(out[k].Centroid2());
+  }
+  for (uint32_t k = 0; k < nR; ++k) {
+    refs[right.begin + k] = out[nL + k];
+    right.box.Extend(out[nL + k].Lo(), out[nL + k].Hi());
+    right.centroids.Extend(out[nL + k].Centroid2());
+  }
+  return true;
+}
 
 // BuildTree's SAH policy with spatial splits over refs, which is resized to
 // `capacity` references and, on return, holds the leaves' references packed.
@@ -951,93 +1016,35 @@ Tree BuildTreeSpatial(std::vector<PrimRef>& refs, uint32_t capacity, const TreeO
           FindSpatialSplit(refs, task.begin, task.end, task.box, g, task.spare - task.begin, spatial))
         useSpatial = !haveObject || spatial.cost < split.cost;
       const double bestCost = useSpatial ? spatial.cost : split.cost;
-      if (task.depth >= kMaxSahDepth || (!haveObject && !useSpatial)) {
-        if (count <= (coincident ? options.coincidentLeaf : options.maxLeaf))
+      // A leaf of at most `largest` references, else the range halved (the
+      // coincident or median split).
+      const auto leafOrHalve = [&](uint32_t largest) {
+        if (count <= largest)
           leaf = true;
         else
           mid = coincident ? task.begin + count / 2 : MedianSplit(refs, task.begin, task.end, widest);
-      } else if (bestCost >= kIntersectionCost * count && count <= options.maxLeaf) {
-        leaf = true;
-      } else if (useSpatial) {
-        // Left: references wholly at or below the plane; right: wholly at or
-        // above it; the others are cut, one part each side.
-        const int a = spatial.axis;
-        const float plane = spatial.plane;
-        uint32_t nl = 0, nr = 0;
-        for (uint32_t i = task.begin; i < task.end; ++i) {
-          const PrimRef& p = refs[i];
-          if (p.hi[a] <= plane) ++nl;
-          else if (p.lo[a] >= plane) ++nr;
-          else { ++nl; ++nr; }
-        }
-        if (nl > 0 && nr > 0 && nl + nr <= task.spare - task.begin) {
-          PrimRef* out = scratch.prims.data();
-          uint32_t l = 0, r = nl;
-          for (uint32_t i = task.begin; i < task.end; ++i) {
-            const PrimRef& p = refs[i];
-            if (p.hi[a] <= plane) {
-              out[l++] = p;
-            } else if (p.lo[a] >= plane) {
-              out[r++] = p;
-            } else {
-              PrimRef lp, rp;
-              bool hasL, hasR;
-              SplitRef(g, p, a, plane, lp, hasL, rp, hasR);
-              if (!hasL && !hasR) {
-                out[l++] = p;  // cannot happen with the widened bounds; keep the whole reference
-                continue;
-              }
-              if (hasL) out[l++] = lp;
-              if (hasR) out[r++] = rp;
-            }
-          }
-          // A cut whose left part came out empty left a gap: close it.
-          const uint32_t nL = l, nR = r - nl;
-          if (l < nl) std::copy(out + nl, out + r, out + l);
-          if (nL > 0 && nR > 0) {
-            const uint32_t room = (task.spare - task.begin) - (nL + nR);
-            const uint32_t roomL = static_cast<uint32_t>(uint64_t(room) * nL / (nL + nR));
-            left.end = task.begin + nL;
-            left.spare = left.end + roomL;
-            right.begin = left.spare;
-            right.end = right.begin + nR;
-            left.box = left.centroids = Aabb();
-            right.box = right.centroids = Aabb();
-            for (uint32_t k = 0; k < nL; ++k) {
-              refs[task.begin + k] = out[k];
-              left.box.Extend(out[k].Lo(), out[k].Hi());
-              left.centroids.Extend(out[k].Centroid2());
-            }
-            for (uint32_t k = 0; k < nR; ++k) {
-              refs[right.begin + k] = out[nL + k];
-              right.box.Extend(out[nL + k].Lo(), out[nL + k].Hi());
-              right.centroids.Extend(out[nL + k].Centroid2());
-            }
-            spatialDone = true;
-            bounded = true;
-          }
-        }
-        if (!spatialDone) {  // fall back to the object split, or a leaf where that is no cheaper
-          if (haveObject && split.cost >= kIntersectionCost * count && count <= options.maxLeaf) {
-            leaf = true;
-          } else if (haveObject) {
-            PartitionSah(refs, task.begin, task.end, split, scratch, left.centroids, right.centroids);
-            left.box = split.leftBox;
-            right.box = split.rightBox;
-            mid = task.begin + split.leftCount;
-            bounded = true;
-          } else if (count <= options.maxLeaf) {
-            leaf = true;
-          } else {
-            mid = coincident ? task.begin + count / 2 : MedianSplit(refs, task.begin, task.end, widest);
-          }
-        }
-      } else {
+      };
+      const auto takeObjectSplit = [&] {
         PartitionSah(refs, task.begin, task.end, split, scratch, left.centroids, right.centroids);
         left.box = split.leftBox;
         right.box = split.rightBox;
         mid = task.begin + split.leftCount;
         bounded = true;
+      };
+      if (task.depth >= kMaxSahDepth || (!haveObject && !useSpatial)) {
+        leafOrHalve(coincident ? options.coincidentLeaf : options.maxLeaf);
+      } else if (bestCost >= kIntersectionCost * count && count <= options.maxLeaf) {
+        leaf = true;
+      } else {
+        spatialDone = useSpatial && PartitionSpatial(refs, task, spatial, g, scratch, left, right);
+        if (spatialDone)
+          bounded = true;
+        else if (!haveObject)  // no object split, and the spatial one found no room after all
+          leafOrHalve(options.maxLeaf);
+        else if (split.cost >= kIntersectionCost * count && count <= options.maxLeaf)
+          leaf = true;  // the spatial split that looked cheaper did not happen; the object split is not cheaper
+        else
+          takeObjectSplit();
       }
     }
 
