@@ -103,19 +103,18 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   const bvh::BlasSplit split = spatial ? bvh::BlasSplit::SahSpatial : bvh::BlasSplit::Sah;
   // Cache keys: the mode, and levels with spatial splits apart from those without.
   const auto levelKey = [&](BvhMode m) { return static_cast<int>(m) + (spatial ? 16 : 0); };
-  // Spatial splits weigh overlap against the scene's size (bvh::BuildBottomLevel).
-  float sceneArea = 0.0f;
-  if (spatial) {
-    const Bounds world = scene.WorldBounds();
-    if (world.Valid()) {
-      const Vec3 e = world.Extent();
-      sceneArea = e.x * e.y + e.y * e.z + e.z * e.x;
-    }
-  }
   for (size_t i = 0; i < instances.size(); ++i)
     if (instances[i].mesh >= meshes.size())
       throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
                               instances[i].name, instances[i].mesh, meshes.size()));
+  // The snapshot's bounds; spatial splits also weigh overlap against the
+  // scene's size (bvh::BuildBottomLevel).
+  snap.bounds = scene.WorldBounds();
+  float sceneArea = 0.0f;
+  if (spatial && snap.bounds.Valid()) {
+    const Vec3 e = snap.bounds.Extent();
+    sceneArea = e.x * e.y + e.y * e.z + e.z * e.x;
+  }
 
   // Ordered mode: untransformed instances of meshes drawn once (the objects of
   // an OBJ file) share one bottom level, so rays are not sorted through a top
@@ -319,7 +318,6 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   for (const Material& material : scene.Materials()) snap.materials.push_back(ToDeviceMaterial(material));
   snap.lights.reserve(scene.Lights().size());
   for (const Light& light : scene.Lights()) snap.lights.push_back(ToDeviceLight(light));
-  snap.bounds = scene.WorldBounds();
   snap.world = scene.WorldColor();
   static std::atomic<uint64_t> nextGeometryId{1};
   snap.geometryId = nextGeometryId.fetch_add(1);
