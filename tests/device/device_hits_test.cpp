@@ -193,6 +193,28 @@ const SceneHits& Hits(const SceneCase& c, Renderer& renderer) {
   return out;
 }
 
+// Every closest hit of another mode or tree against the sah mode's (triangle,
+// instance and t bits, and u and v bits too when `barycentrics`), and every
+// any-hit answer.
+void ExpectSameHitsAsSah(const char* scene, const View& v, const std::vector<RgHit>& closest,
+                         const std::vector<RgHit>& any, const std::string& label, bool barycentrics) {
+  uint64_t differ = 0, anyDiffer = 0;
+  std::ostringstream examples;
+  for (size_t i = 0; i < v.rays.size(); ++i) {
+    const RgHit& o = closest[i];
+    const RgHit& s = v.deviceSah[i];
+    if ((any[i].triangle == RG_INVALID_ID) != (v.deviceAny[i].triangle == RG_INVALID_ID)) ++anyDiffer;
+    if (o.triangle == s.triangle && o.instance == s.instance && SameBits(o.t, s.t) &&
+        (!barycentrics || (SameBits(o.u, s.u) && SameBits(o.v, s.v))))
+      continue;
+    if (differ++ < 8) examples << "\n  ray " << i << ": " << label << " " << Describe(o) << " sah " << Describe(s);
+  }
+  std::cout << "[ hits     ] " << scene << " (" << v.name << "): " << label << " vs sah differ on " << differ
+            << ", any-hit on " << anyDiffer << "\n";
+  EXPECT_EQ(differ, 0u) << label << examples.str();
+  EXPECT_EQ(anyDiffer, 0u) << label;
+}
+
 class DeviceHits : public ::testing::TestWithParam<SceneCase> {
  protected:
   // The scene's hits, or nullptr after GTEST_SKIP-worthy conditions.
@@ -320,22 +342,8 @@ TEST_P(DeviceHits, OrderedAndWideModesGiveTheSameHitsAsSah) {
   const SceneCase& c = GetParam();
   for (const View& v : h->views) {
     SCOPED_TRACE(std::string(c.name) + ", " + v.name + " camera");
-    for (auto [closest, any, mode] : {std::tuple{&v.deviceOrdered, &v.deviceOrderedAny, "ordered"},
-                                      std::tuple{&v.deviceWide, &v.deviceWideAny, "wide"}}) {
-      uint64_t differ = 0, anyDiffer = 0;
-      std::ostringstream examples;
-      for (size_t i = 0; i < v.rays.size(); ++i) {
-        const RgHit& o = (*closest)[i];
-        const RgHit& s = v.deviceSah[i];
-        if (((*any)[i].triangle == RG_INVALID_ID) != (v.deviceAny[i].triangle == RG_INVALID_ID)) ++anyDiffer;
-        if (o.triangle == s.triangle && o.instance == s.instance && SameBits(o.t, s.t)) continue;
-        if (differ++ < 8) examples << "\n  ray " << i << ": " << mode << " " << Describe(o) << " sah " << Describe(s);
-      }
-      std::cout << "[ hits     ] " << c.name << " (" << v.name << "): " << mode << " vs sah differ on " << differ
-                << ", any-hit on " << anyDiffer << "\n";
-      EXPECT_EQ(differ, 0u) << mode << examples.str();
-      EXPECT_EQ(anyDiffer, 0u) << mode;
-    }
+    ExpectSameHitsAsSah(c.name, v, v.deviceOrdered, v.deviceOrderedAny, "ordered", false);
+    ExpectSameHitsAsSah(c.name, v, v.deviceWide, v.deviceWideAny, "wide", false);
   }
 }
 
@@ -351,26 +359,9 @@ TEST_P(DeviceHits, SpatialSplitsGiveTheSameHits) {
   const SceneCase& c = GetParam();
   for (const View& v : h->views) {
     SCOPED_TRACE(std::string(c.name) + ", " + v.name + " camera");
-    for (int m = 0; m < 3; ++m) {
-      uint64_t differ = 0, anyDiffer = 0;
-      std::ostringstream examples;
-      for (size_t i = 0; i < v.rays.size(); ++i) {
-        const RgHit& a = v.deviceSpatial[m][i];
-        const RgHit& s = v.deviceSah[i];
-        if ((v.deviceSpatialAny[m][i].triangle == RG_INVALID_ID) != (v.deviceAny[i].triangle == RG_INVALID_ID))
-          ++anyDiffer;
-        if (a.triangle == s.triangle && a.instance == s.instance && SameBits(a.t, s.t) && SameBits(a.u, s.u) &&
-            SameBits(a.v, s.v))
-          continue;
-        if (differ++ < 8)
-          examples << "\n  ray " << i << ": " << kSpatialModes[m] << " with spatial splits " << Describe(a) << " sah "
-                   << Describe(s);
-      }
-      std::cout << "[ hits     ] " << c.name << " (" << v.name << "): " << kSpatialModes[m]
-                << " with spatial splits vs sah differ on " << differ << ", any-hit on " << anyDiffer << "\n";
-      EXPECT_EQ(differ, 0u) << kSpatialModes[m] << examples.str();
-      EXPECT_EQ(anyDiffer, 0u) << kSpatialModes[m];
-    }
+    for (int m = 0; m < 3; ++m)
+      ExpectSameHitsAsSah(c.name, v, v.deviceSpatial[m], v.deviceSpatialAny[m],
+                          std::string(kSpatialModes[m]) + " with spatial splits", true);
   }
 }
 
