@@ -98,7 +98,7 @@ RG_INLINE int rg_intersect_box(const RgRayPre* r, rg_float3 lo, rg_float3 hi, fl
 /* Watertight triangle test. On a hit with t in (tmin, tmax) writes t and the
  * barycentrics of b (u) and c (v), and returns 1. Both sides of a triangle hit. */
 RG_HOT int rg_intersect_triangle(const RgRayPre* r, rg_float3 a, rg_float3 b, rg_float3 c, float tmin,
-                                    float tmax, float* t_out, float* u_out, float* v_out) {
+                                 float tmax, float* t_out, float* u_out, float* v_out) {
   rg_float3 A = a - r->org;
   rg_float3 B = b - r->org;
   rg_float3 C = c - r->org;

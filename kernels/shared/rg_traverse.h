@@ -328,7 +328,7 @@ RG_INLINE void rg_static_slab4(float4 lo, float4 hi, float o, float4* tn, float4
 }
 
 RG_HOT int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, float tmin, float tmax,
-                            float4* t_enter, int4* child, uint4* count) {
+                         float4* t_enter, int4* child, uint4* count) {
   RG_GLOBAL const float4* q = (RG_GLOBAL const float4*)node;
   const float4 lox = q[0], loy = q[1], loz = q[2], hix = q[3], hiy = q[4], hiz = q[5];
   *child = as_int4(q[6]);
@@ -357,7 +357,7 @@ RG_HOT int rg_quad_enter(const RgRayPre* r, RG_GLOBAL const RgBvhQuad* node, flo
  * entries are taken first (leaves tested, the first inner node entered). At
  * most three entries per level stay stacked. Returns 1 when any_hit found a hit. */
 RG_HOT int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh mesh, rg_uint instance, int merged,
-                                   float tmin, int any_hit, RgHit* hit) {
+                                float tmin, int any_hit, RgHit* hit) {
   if (mesh.node_count == 0u) return 0;
   RG_GLOBAL const RgBvhQuad* nodes = s->bottom4 + mesh.node_offset;
   int stack_node[RG_WIDE_STACK_SIZE];
@@ -425,7 +425,7 @@ RG_HOT int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh 
 }
 
 RG_HOT int rg_trace_instances(const RgSceneView* s, rg_float3 org, rg_float3 dir, const RgRayPre* world,
-                                 rg_uint first, rg_uint count, float tmin, int any_hit, RgHit* hit) {
+                              rg_uint first, rg_uint count, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint k = first; k < first + count; ++k) {
     RG_GLOBAL const RgInstance* inst = s->instances + k;
     RgRayPre object_ray = *world;
