@@ -14,6 +14,7 @@
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #if defined(__SSE2__) || defined(_M_X64)
 #include <emmintrin.h>
@@ -401,11 +402,11 @@ bool FindSahSplit(std::span<const PrimRef> prims, uint32_t begin, uint32_t end, 
 // nodes: the same bins, planes, sums and tie-breaks (so the same split), but
 // over the primitives sorted by bin instead of a 48-bin histogram whose
 // setup and sweeps would cost more than the primitives themselves.
-bool FindSahSplitSmall(std::span<const PrimRef> prims, uint32_t begin, uint32_t end, const Aabb& box,
-                       const Binner& binner, Scratch& scratch, SahSplit& best) {
-  const uint32_t n = end - begin;
-  int bins[3][kSmallNode];
-  F4 lo[kSmallNode], hi[kSmallNode];
+template <uint32_t n>
+bool FindSahSplitSmallN(std::span<const PrimRef> prims, uint32_t begin, const Aabb& box, const Binner& binner,
+                        Scratch& scratch, SahSplit& best) {
+  int bins[3][n];
+  F4 lo[n], hi[n];
   for (uint32_t k = 0; k < n; ++k) {
     const PrimRef& p = prims[begin + k];
     lo[k] = p.Lo();
@@ -417,7 +418,7 @@ bool FindSahSplitSmall(std::span<const PrimRef> prims, uint32_t begin, uint32_t 
 
   const AreaScale area(box);
   float bestRaw = kInf;
-  if (n == 2) {
+  if constexpr (n == 2) {
     // Half of these calls: every plane gives the same two one-primitive sides,
     // so the first axis that separates them wins, as in the sweep.
     for (int a = 0; a < 3; ++a) {
@@ -440,7 +441,7 @@ bool FindSahSplitSmall(std::span<const PrimRef> prims, uint32_t begin, uint32_t 
     const int* bin = bins[a];
     // Stable order by bin through ranks: branch-free, where an insertion
     // sort's branches fail on every other comparison.
-    uint32_t key[kSmallNode], order[kSmallNode];
+    uint32_t key[n], order[n];
     for (uint32_t k = 0; k < n; ++k) key[k] = static_cast<uint32_t>(bin[k]) * kSmallNode + k;
     for (uint32_t k = 0; k < n; ++k) {
       uint32_t rank = 0;
@@ -448,8 +449,8 @@ bool FindSahSplitSmall(std::span<const PrimRef> prims, uint32_t begin, uint32_t 
       order[rank] = k;
     }
     // Plane k lies between order[k - 1] and order[k], where their bins differ.
-    float rightCost[kSmallNode];
-    F4 rightLo[kSmallNode], rightHi[kSmallNode];
+    float rightCost[n];
+    F4 rightLo[n], rightHi[n];
     Aabb acc;
     for (uint32_t k = n - 1; k > 0; --k) {
       acc.Extend(lo[order[k]], hi[order[k]]);
@@ -476,6 +477,19 @@ bool FindSahSplitSmall(std::span<const PrimRef> prims, uint32_t begin, uint32_t 
   if (!(bestRaw < kInf)) return false;
   best.cost = area.Cost(bestRaw);
   return true;
+}
+
+// The primitive count as a constant, so that the loops above unroll.
+template <uint32_t... k>
+constexpr auto SmallSplitTable(std::integer_sequence<uint32_t, k...>) {
+  using Fn = bool (*)(std::span<const PrimRef>, uint32_t, const Aabb&, const Binner&, Scratch&, SahSplit&);
+  return std::array<Fn, sizeof...(k)>{&FindSahSplitSmallN<k + 2>...};
+}
+bool FindSahSplitSmall(std::span<const PrimRef> prims, uint32_t begin, uint32_t end, const Aabb& box,
+                       const Binner& binner, Scratch& scratch, SahSplit& best) {
+  static constexpr auto table = SmallSplitTable(std::make_integer_sequence<uint32_t, kSmallNode - 1>());
+  const uint32_t n = end - begin;
+  return n >= 2 && n <= kSmallNode && table[n - 2](prims, begin, box, binner, scratch, best);
 }
 
 // dst[k] = src[k] for k in [from, to), gathering the centroid bounds. Two
