@@ -316,17 +316,18 @@ fi
 if [[ "$what" == *price* ]]; then
   # What each guarantee of the triangle test costs (RG_PRICE_* in
   # kernels/shared/rg_intersect.h): the double fallback, the clamp to the
-  # triangle's box, the order of ties, and all three; default caps, interleaved.
+  # triangle's box, the order of ties, the ordered walk's stacked entry
+  # distances (a speed choice), and all four; default caps, interleaved.
   sponza="$shared/crytek_sponza/sponza.obj"
   cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
   tcam="--camera-pos -152.4,215,25.4 --camera-target -69.8,171.2,-10.2 --fov 43.6"
   pr="$out/price.jsonl"; : >"$pr"
   for round in $(seq "${RG_PRICE_ROUNDS:-2}"); do
-    for variant in none NO_FP64 NO_CLAMP NO_TIES all; do
+    for variant in none NO_FP64 NO_CLAMP NO_TIES NO_STACK_T all; do
       defs=""
       case $variant in
         none) ;;
-        all) defs="-DRG_PRICE_NO_FP64 -DRG_PRICE_NO_CLAMP -DRG_PRICE_NO_TIES" ;;
+        all) defs="-DRG_PRICE_NO_FP64 -DRG_PRICE_NO_CLAMP -DRG_PRICE_NO_TIES -DRG_PRICE_NO_STACK_T" ;;
         *) defs="-DRG_PRICE_$variant" ;;
       esac
       for cfg in "ordered 1920 1080 $cam" "ordered 3840 2160 $cam" "ordered 1600 1280 $tcam" "wide 1920 1080 $cam"; do

@@ -9,7 +9,9 @@
  * RG_PRICE_* switches (benchmarks only, through RENDERGIRL_KERNEL_DEFINES; the
  * library never sets them) each drop one guarantee to measure what it costs:
  * NO_FP64 the double recomputation here, NO_CLAMP and NO_TIES the clamp to the
- * triangle's box and the order of ties in rg_test_triangles (rg_traverse.h). */
+ * triangle's box and the order of ties in rg_test_triangles (rg_traverse.h),
+ * and NO_STACK_T (no guarantee, a speed choice) the ordered walk's entry
+ * distances on its stack. */
 #ifndef RG_INTERSECT_H
 #define RG_INTERSECT_H
 

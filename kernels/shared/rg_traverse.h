@@ -261,7 +261,9 @@ RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, flo
   if (hl && hr) {
     int near_first = tl <= tr;
     stack_node[*sp] = near_first ? right : left;
+#ifndef RG_PRICE_NO_STACK_T
     stack_t[*sp] = near_first ? tr : tl;
+#endif
     ++*sp;
     *cur = near_first ? left : right;
     return 1;
@@ -270,6 +272,16 @@ RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, flo
     *cur = hl ? left : right;
     return 1;
   }
+#ifdef RG_PRICE_NO_STACK_T
+  /* Measurement only: pop without the entry test (the popped node's own box
+   * tests cull it one step later), as walks that stack only nodes do. */
+  (void)best;
+  (void)stack_t;
+  if (*sp > 0) {
+    *cur = stack_node[--*sp];
+    return 1;
+  }
+#else
   while (*sp > 0) {
     --*sp;
     if (rg_still_open(stack_t[*sp], best)) {
@@ -277,6 +289,7 @@ RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, flo
       return 1;
     }
   }
+#endif
   return 0;
 }
 
