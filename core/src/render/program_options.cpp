@@ -63,7 +63,8 @@ std::string KernelBuildOptions(const DeviceInfo& info, uint32_t kernelMode) {
   // on PoCL. GPUs have a one-instruction fmin. The traversal's inner helpers
   // are forced inline there too (RG_FORCE_INLINE, rg_compat.h): PoCL left them
   // as calls, and inlined the same rays ran 9.5% faster in the wide mode and
-  // 4.4% in the ordered one; GPU compilers inline them anyway. RENDERGIRL_CPU_TUNING=0 leaves both out, for comparisons.
+  // 4.4% in the ordered one; GPU compilers inline them anyway.
+  // RENDERGIRL_CPU_TUNING=0 leaves both out, for comparisons.
   // (Forcing the whole walks inline measured no faster and made PoCL's first
   // compile 7.6 s instead of 2 s.)
   if (info.type == "cpu") {

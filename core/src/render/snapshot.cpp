@@ -110,11 +110,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   // The snapshot's bounds; spatial splits also weigh overlap against the
   // scene's size (bvh::BuildBottomLevel).
   snap.bounds = scene.WorldBounds();
-  float sceneArea = 0.0f;
-  if (spatial && snap.bounds.Valid()) {
-    const Vec3 e = snap.bounds.Extent();
-    sceneArea = e.x * e.y + e.y * e.z + e.z * e.x;
-  }
+  const float sceneArea = spatial ? 0.5f * snap.bounds.Area() : 0.0f;  // half area, as the builder weighs it
 
   // Ordered mode: untransformed instances of meshes drawn once (the objects of
   // an OBJ file) share one bottom level, so rays are not sorted through a top
