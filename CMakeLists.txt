@@ -26,6 +26,8 @@ find_package(tinyobjloader REQUIRED)
 find_package(PNG REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(fmt REQUIRED)
+# JSON the console writes (bench rows) and the tests read (Debian nlohmann-json3-dev).
+find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(core)
 if(RG_BUILD_CONSOLE)

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
-  libtinyobjloader-dev libpng-dev libopenexr-dev libcli11-dev libfmt-dev
+  libtinyobjloader-dev libpng-dev libopenexr-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libembree-dev python3 python3-matplotlib
   libwxgtk3.2-dev xvfb xauth
   pybind11-dev python3-dev python3-numpy blender

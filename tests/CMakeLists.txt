@@ -35,6 +35,10 @@ rg_test_binary(rg_render_tests render render)
 if(TARGET rendergirl AND TARGET rg_render_tests)
   add_dependencies(rg_render_tests rendergirl)
 endif()
+# The console tests parse `rendergirl bench` output as JSON.
+if(TARGET rg_render_tests)
+  target_link_libraries(rg_render_tests PRIVATE nlohmann_json::nlohmann_json)
+endif()
 
 # Front-end and reliability suites, each with its own CMakeLists.txt.
 foreach(suite gui blender robustness)

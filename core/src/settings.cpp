@@ -8,6 +8,8 @@
 
 namespace rg {
 
+static_assert(kMaxDepth == RG_MAX_DEPTH_LIMIT, "limits.h and the kernels' path stack must agree on the depth limit");
+
 const char* BvhModeName(BvhMode mode) {
   switch (mode) {
     case BvhMode::Paper: return "paper";
@@ -36,14 +38,12 @@ std::string BvhModeList(const char* separator) {
 void ValidateSettings(const RenderSettings& s) {
   if (s.width == 0 || s.height == 0)
     throw Error(fmt::format("image size {}x{} is empty: width and height must be at least 1", s.width, s.height));
-  if (s.width > RenderSettings::kMaxDimension || s.height > RenderSettings::kMaxDimension ||
-      static_cast<uint64_t>(s.width) * s.height > RenderSettings::kMaxPixels)
+  if (s.width > kMaxImageSide || s.height > kMaxImageSide || static_cast<uint64_t>(s.width) * s.height > kMaxImagePixels)
     throw Error(fmt::format("image size {}x{} is too large (at most {} per side and {} pixels)", s.width, s.height,
-                            RenderSettings::kMaxDimension, RenderSettings::kMaxPixels));
-  if (s.spp == 0 || s.spp > RenderSettings::kMaxSpp)
-    throw Error(fmt::format("samples per pixel {} out of range (1..{})", s.spp, RenderSettings::kMaxSpp));
-  if (s.maxDepth > RG_MAX_DEPTH_LIMIT)
-    throw Error(fmt::format("max depth {} out of range (0..{})", s.maxDepth, RG_MAX_DEPTH_LIMIT));
+                            kMaxImageSide, kMaxImagePixels));
+  if (s.spp == 0 || s.spp > kMaxSamplesPerPixel)
+    throw Error(fmt::format("samples per pixel {} out of range (1..{})", s.spp, kMaxSamplesPerPixel));
+  if (s.maxDepth > kMaxDepth) throw Error(fmt::format("max depth {} out of range (0..{})", s.maxDepth, kMaxDepth));
 }
 
 }  // namespace rg

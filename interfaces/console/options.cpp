@@ -2,11 +2,11 @@
 #include "options.h"
 
 #include <rendergirl/error.h>
+#include <rendergirl/parse.h>
 #include <rendergirl/settings.h>
 
 #include <fmt/format.h>
 
-#include <cmath>
 #include <sstream>
 #include <vector>
 
@@ -22,26 +22,7 @@ std::vector<std::string> Split(const std::string& s, char sep) {
   return parts;
 }
 
-float ParseFloat(const std::string& option, const std::string& text, const std::string& whole) {
-  size_t used = 0;
-  float v = 0.0f;
-  try {
-    v = std::stof(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(v))
-    throw Error(fmt::format("{}: '{}' is not a finite number (in '{}')", option, text, whole));
-  return v;
-}
-
 }  // namespace
-
-Vec3 ParseVec3(const std::string& option, const std::string& text) {
-  auto parts = Split(text, ',');
-  if (parts.size() != 3) throw Error(fmt::format("{}: expected X,Y,Z but got '{}'", option, text));
-  return {ParseFloat(option, parts[0], text), ParseFloat(option, parts[1], text), ParseFloat(option, parts[2], text)};
-}
 
 LightSpec ParseLight(const std::string& text) {
   const std::string option = "--light";
@@ -72,13 +53,13 @@ LightSpec ParseLight(const std::string& text) {
   }
   if (fields.size() > next) spec.light.color = ParseVec3(option, fields[next]);
   if (fields.size() > next + 1) {
-    spec.light.intensity = ParseFloat(option, fields[next + 1], text);
+    spec.light.intensity = ParseFloat("--light intensity", fields[next + 1]);
     spec.hasIntensity = true;
     if (spec.light.intensity < 0.0f) throw Error(fmt::format("{}: negative intensity in '{}'", option, text));
   }
   if (kind == "sun") spec.hasIntensity = true;
   if (kind == "spot" && fields.size() > next + 2) {
-    float cone = ParseFloat(option, fields[next + 2], text);
+    float cone = ParseFloat("--light cone", fields[next + 2]);
     if (!(cone > 0.0f && cone <= 90.0f))
       throw Error(fmt::format("{}: spot cone {} out of range (0, 90] in '{}'", option, cone, text));
     spec.light.outerConeDeg = cone;

@@ -1,17 +1,14 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
-// Parsing of the console's value syntax (X,Y,Z triples, light specs, AOV lists).
+// Parsing of the console's value syntax (light specs, AOV lists); numbers and
+// X,Y,Z triples are rg::ParseFloat and rg::ParseVec3 (rendergirl/parse.h).
 #pragma once
 
 #include <rendergirl/math.h>
 #include <rendergirl/scene.h>
 
-#include <optional>
 #include <string>
 
 namespace rg::console {
-
-/// Parses "X,Y,Z"; throws rg::Error naming the option and value otherwise.
-Vec3 ParseVec3(const std::string& option, const std::string& text);
 
 /// A light from --light, with intensity unset when the spec gives none.
 struct LightSpec {

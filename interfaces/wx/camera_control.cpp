@@ -1,16 +1,9 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 #include "camera_control.h"
 
-#include <rendergirl/error.h>
-
-#include <fmt/format.h>
-
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <numbers>
-#include <sstream>
-#include <vector>
 
 namespace rg::wx {
 namespace {
@@ -73,33 +66,6 @@ Camera Zoom(const Camera& camera, float steps) {
   Camera out = camera;
   out.position = camera.target + offset * scale;
   return out;
-}
-
-std::string FormatVec3(Vec3 v) { return fmt::format("{:.6g}, {:.6g}, {:.6g}", v.x, v.y, v.z); }
-
-Vec3 ParseVec3(const std::string& field, const std::string& text) {
-  std::vector<std::string> parts;
-  std::string part;
-  std::istringstream in(text);
-  while (std::getline(in, part, ',')) parts.push_back(part);
-  if (!text.empty() && text.back() == ',') parts.emplace_back();
-  if (parts.size() != 3) throw Error(fmt::format("{}: expected X, Y, Z but got '{}'", field, text));
-  Vec3 v;
-  for (int i = 0; i < 3; ++i) {
-    const std::string& s = parts[static_cast<size_t>(i)];
-    size_t used = 0;
-    float x = 0.0f;
-    try {
-      x = std::stof(s, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    while (used < s.size() && std::isspace(static_cast<unsigned char>(s[used]))) ++used;
-    if (used == 0 || used != s.size() || !std::isfinite(x))
-      throw Error(fmt::format("{}: '{}' is not a finite number (in '{}')", field, s, text));
-    v[i] = x;
-  }
-  return v;
 }
 
 }  // namespace rg::wx

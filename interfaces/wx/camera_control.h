@@ -1,11 +1,10 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
-// Camera moves of the preview's mouse controls, and the text form of vectors
-// in the app's fields. Pure functions: no wx, no OpenCL.
+// Camera moves of the preview's mouse controls. Pure functions: no wx, no
+// OpenCL. The text form of vectors in the app's fields is rg::ParseVec3 and
+// rg::FormatVec3 (rendergirl/parse.h), as in the console.
 #pragma once
 
 #include <rendergirl/scene.h>
-
-#include <string>
 
 namespace rg::wx {
 
@@ -22,11 +21,5 @@ Camera Pan(const Camera& camera, float dx, float dy, float viewHeight);
 /// Moves the camera towards (steps > 0) or away from its target by 15% of the
 /// distance per step; never reaches the target.
 Camera Zoom(const Camera& camera, float steps);
-
-/// "x, y, z" with up to 6 significant digits.
-std::string FormatVec3(Vec3 v);
-
-/// Parses "X,Y,Z" (spaces allowed); throws rg::Error naming `field` and the text otherwise.
-Vec3 ParseVec3(const std::string& field, const std::string& text);
 
 }  // namespace rg::wx

@@ -2,6 +2,7 @@
 #include "command_line.h"
 
 #include <rendergirl/error.h>
+#include <rendergirl/limits.h>
 
 #include <fmt/format.h>
 
@@ -57,13 +58,15 @@ CommandLine ParseCommandLine(const std::vector<std::string>& args) {
 }
 
 std::string Usage() {
-  return R"(usage: rendergirl-wx [SCENE.obj] [options]
+  return fmt::format(R"(usage: rendergirl-wx [SCENE.obj] [options]
 
 Opens the RenderGirl window. Options run in the order given, each as the
 matching control of the window would (a scripted session):
   --open PATH             open an OBJ (also a bare argument)
-  --width W --height H    image size        --spp N        samples per pixel
-  --max-depth N           bounce depth      --bvh paper|sah|ordered|wide
+  --width W --height H    image size, 1..{} a side
+  --spp N                 samples per pixel, 1..{}
+  --max-depth N           bounce depth, 0..{}
+  --bvh paper|sah|ordered|wide
   --spatial-splits on|off bottom levels with spatial splits (not paper)
   --device INDEX|NAME|gpu|cpu|all   (or a list: 0,1 | gpu,cpu)
   --camera-pos X,Y,Z --camera-target X,Y,Z --camera-up X,Y,Z --fov DEGREES
@@ -83,7 +86,8 @@ matching control of the window would (a scripted session):
   --config PATH           settings file (default $XDG_CONFIG_HOME/rendergirl/rendergirl-wx.ini)
   --verbose               copy the log pane to stderr
 Errors are shown in a dialog and printed to stderr as "error: ..." lines.
-)";
+)",
+                     kMaxImageSide, kMaxSamplesPerPixel, kMaxDepth);
 }
 
 std::string DefaultConfigPath() {

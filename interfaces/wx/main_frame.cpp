@@ -7,6 +7,8 @@
 #include <rendergirl/defaults.h>
 #include <rendergirl/error.h>
 #include <rendergirl/image_io.h>
+#include <rendergirl/limits.h>
+#include <rendergirl/parse.h>
 #include <rendergirl/snapshot.h>
 
 #include <fmt/format.h>
@@ -74,18 +76,15 @@ long ParseInteger(const std::string& option, const std::string& text, long lo, l
 }
 
 double ParseNumber(const std::string& option, const std::string& text, double lo, double hi) {
-  size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(v))
-    throw Error(fmt::format("--{}: '{}' is not a finite number", option, text));
+  const double v = ParseFloat("--" + option, text);
   if (v < lo || v > hi) throw Error(fmt::format("--{}: {} is out of range [{}, {}]", option, v, lo, hi));
   return v;
 }
+
+// The spin controls hold ints; the core's limits fit.
+constexpr int kMaxSide = static_cast<int>(kMaxImageSide);
+constexpr int kMaxSpp = static_cast<int>(kMaxSamplesPerPixel);
+constexpr int kMaxBounces = static_cast<int>(kMaxDepth);
 
 // A titled box around a two-column grid of labels and controls.
 wxStaticBoxSizer* Group(wxWindow* parent, const wxString& title, wxFlexGridSizer*& grid) {
@@ -235,10 +234,10 @@ void MainFrame::BuildControls() {
 
   auto* settings = Group(side, "Render settings", grid);
   p = settings->GetStaticBox();
-  m_width = new wxSpinCtrl(p, wxID_ANY, "", wxDefaultPosition, wxDefaultSize, wxSP_ARROW_KEYS, 1, 16384, 800);
-  m_height = new wxSpinCtrl(p, wxID_ANY, "", wxDefaultPosition, wxDefaultSize, wxSP_ARROW_KEYS, 1, 16384, 600);
-  m_spp = new wxSpinCtrl(p, wxID_ANY, "", wxDefaultPosition, wxDefaultSize, wxSP_ARROW_KEYS, 1, 65536, 4);
-  m_maxDepth = new wxSpinCtrl(p, wxID_ANY, "", wxDefaultPosition, wxDefaultSize, wxSP_ARROW_KEYS, 0, 8, 4);
+  m_width = new wxSpinCtrl(p, wxID_ANY, "", wxDefaultPosition, wxDefaultSize, wxSP_ARROW_KEYS, 1, kMaxSide, 800);
+  m_height = new wxSpinCtrl(p, wxID_ANY, "", wxDefaultPosition, wxDefaultSize, wxSP_ARROW_KEYS, 1, kMaxSide, 600);
+  m_spp = new wxSpinCtrl(p, wxID_ANY, "", wxDefaultPosition, wxDefaultSize, wxSP_ARROW_KEYS, 1, kMaxSpp, 4);
+  m_maxDepth = new wxSpinCtrl(p, wxID_ANY, "", wxDefaultPosition, wxDefaultSize, wxSP_ARROW_KEYS, 0, kMaxBounces, 4);
   m_bvh = new wxChoice(p, wxID_ANY);
   for (const char* name : kBvhNames) m_bvh->Append(name);
   m_bvh->SetSelection(0);
@@ -881,15 +880,15 @@ void MainFrame::ApplyStep(const ScriptStep& step) {
     if (!m_sceneLoaded) throw Error("--zoom: open a scene first");
     OnCameraMove(ImageView::WheelMove(static_cast<float>(ParseNumber(o, v, -100.0, 100.0))));
   } else if (o == "width") {
-    m_width->SetValue(ParseInteger(o, v, 1, 16384));
+    m_width->SetValue(ParseInteger(o, v, 1, kMaxSide));
     RequestPreview();
   } else if (o == "height") {
-    m_height->SetValue(ParseInteger(o, v, 1, 16384));
+    m_height->SetValue(ParseInteger(o, v, 1, kMaxSide));
     RequestPreview();
   } else if (o == "spp") {
-    m_spp->SetValue(ParseInteger(o, v, 1, 65536));
+    m_spp->SetValue(ParseInteger(o, v, 1, kMaxSpp));
   } else if (o == "max-depth") {
-    m_maxDepth->SetValue(ParseInteger(o, v, 0, 8));
+    m_maxDepth->SetValue(ParseInteger(o, v, 0, kMaxBounces));
     RequestPreview();
   } else if (o == "bvh") {
     const int index = m_bvh->FindString(FromUtf8(v));

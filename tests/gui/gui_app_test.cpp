@@ -8,12 +8,14 @@
 #include <rendergirl/image_io.h>
 
 #include <rendergirl/error.h>
+#include <rendergirl/limits.h>
 
 #include "camera_control.h"
 #include "support/image_compare.h"
 #include "support/run_program.h"
 #include "support/test_paths.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <wx/image.h>
 #include <wx/init.h>
@@ -289,17 +291,29 @@ TEST_F(WxErrors, UnknownDeviceIsReported) {
 }
 
 TEST_F(WxErrors, BadFieldsAndSavesAreReported) {
+  // The app's bounds are the core's (rendergirl/limits.h): the largest side is
+  // accepted, one more is refused, and so on for samples and depth.
+  const std::string side = std::to_string(kMaxImageSide);
   Result r = RunApp("--save " + Quote(dir + "/early.png") + " --open " + Cornell() +
-                        " --camera-pos 1,2 --width 0 --width 32 --height 24 --camera-target 278,273,0"
+                        " --camera-pos 1,2 --width 0 --width " + side + " --width " + std::to_string(kMaxImageSide + 1) +
+                        " --spp " + std::to_string(kMaxSamplesPerPixel + 1) + " --max-depth " +
+                        std::to_string(kMaxDepth + 1) + " --max-depth " + std::to_string(kMaxDepth) +
+                        " --width 32 --height 24 --camera-target 278,273,0"
                         " --camera-pos 278,273,0 --render --camera-pos 278,273,-800 --render --save " +
                         Quote(dir + "/out.tiff") + " --quit-after",
                     dir);
   EXPECT_EQ(r.code, 1) << r.err;
-  for (const char* expected : {"error: nothing has been rendered yet", "error: --camera-pos: expected X, Y, Z but got '1,2'",
-                               "error: --width: 0 is out of range [1, 16384]",
-                               "error: camera position and target are the same point (278, 273, 0)",
-                               "error: cannot save '", "unknown image extension"})
+  for (const std::string& expected :
+       {std::string("error: nothing has been rendered yet"), std::string("error: --camera-pos: expected X,Y,Z but got '1,2'"),
+        fmt::format("error: --width: 0 is out of range [1, {}]", kMaxImageSide),
+        fmt::format("error: --width: {} is out of range [1, {}]", kMaxImageSide + 1, kMaxImageSide),
+        fmt::format("error: --spp: {} is out of range [1, {}]", kMaxSamplesPerPixel + 1, kMaxSamplesPerPixel),
+        fmt::format("error: --max-depth: {} is out of range [0, {}]", kMaxDepth + 1, kMaxDepth),
+        std::string("error: camera position and target are the same point (278, 273, 0)"),
+        std::string("error: cannot save '"), std::string("unknown image extension")})
     EXPECT_NE(r.err.find(expected), std::string::npos) << expected << "\n" << r.err;
+  EXPECT_EQ(r.err.find("error: --width: " + side + " "), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("error: --max-depth: " + std::to_string(kMaxDepth) + " "), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir + "/early.png"));
 }
 
@@ -442,20 +456,6 @@ TEST(WxCamera, ZoomNeverReachesTheTarget) {
   EXPECT_NEAR(far.position.z, 10.0f / 0.85f, 1e-4f);
   Camera close = wx::Zoom(c, 1000.0f);
   EXPECT_GT(Length(close.position - close.target), 0.0f);
-}
-
-TEST(WxCamera, ParseVec3NamesTheFieldAndValue) {
-  Vec3 v = wx::ParseVec3("Camera position", " 1.5, -2 ,3e2");
-  EXPECT_EQ(v, (Vec3{1.5f, -2.0f, 300.0f}));
-  for (const char* bad : {"1,2", "1,2,3,4", "1,x,3", "1,,3", "1,2,inf", "1,2,3,"}) {
-    try {
-      wx::ParseVec3("Camera position", bad);
-      ADD_FAILURE() << bad << " was accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("Camera position"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
-    }
-  }
 }
 
 }  // namespace

@@ -2,12 +2,22 @@
 #include <gtest/gtest.h>
 #include <rendergirl/error.h>
 #include <rendergirl/image_io.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <limits>
+#include <random>
+#include <set>
+#include <thread>
+#include <vector>
 
 #include "support/io_test_util.h"
+#include "support/run_program.h"
 #include "support/test_paths.h"
 
 namespace rg {
@@ -55,6 +65,54 @@ void AddAovs(Frame& f) {
   f.object[0] = kMiss;
   f.triangle[0] = kMiss;
 }
+
+/// A frame of noise: it does not compress, so its PNG and EXR are large.
+Frame Noise(uint32_t width, uint32_t height, uint32_t seed) {
+  Frame f;
+  f.width = width;
+  f.height = height;
+  f.rgba.resize(size_t(width) * height * 4);
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  for (float& v : f.rgba) v = unit(random);
+  return f;
+}
+
+/// The frame as it reads back from a PNG (8-bit sRGB), via `dir`/expected.png.
+Frame ReadPngAfterWrite(const std::string& dir, const Frame& frame) {
+  WritePng(dir + "/expected.png", frame);
+  return ReadPng(dir + "/expected.png");
+}
+
+/// The names in a directory.
+std::set<std::string> Listing(const std::string& dir) {
+  std::set<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) names.insert(entry.path().filename().string());
+  return names;
+}
+
+/// Files larger than `bytes` cannot be written while it lives: writes past
+/// the limit fail with EFBIG (SIGXFSZ ignored), as on a full disk, for root too.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &m_old);
+    m_oldHandler = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit = m_old;
+    limit.rlim_cur = bytes;
+    m_ok = setrlimit(RLIMIT_FSIZE, &limit) == 0;
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &m_old);
+    std::signal(SIGXFSZ, m_oldHandler);
+  }
+  bool Ok() const { return m_ok; }
+
+ private:
+  rlimit m_old{};
+  void (*m_oldHandler)(int) = nullptr;
+  bool m_ok = false;
+};
 
 TEST(ImageIo, SrgbTransferFunction) {
   EXPECT_FLOAT_EQ(LinearToSrgb(0.0f), 0.0f);
@@ -220,6 +278,158 @@ TEST(ImageIo, ReadingBadFilesThrowsWithThePath) {
   std::filesystem::copy_file(dir + "/whole.png", dir + "/cut.png");
   std::filesystem::resize_file(dir + "/cut.png", size / 2);
   EXPECT_NE(ErrorMessage([&] { ReadPng(dir + "/cut.png"); }).find("cut.png"), std::string::npos);
+}
+
+TEST(ImageIo, FailedWriteKeepsTheOldFileAndNoTemporary) {
+  const std::string dir = test::TempDir("atomic_failure");
+  for (const char* name : {"old.png", "old.exr"}) {
+    const std::string path = dir + "/" + name;
+    WriteImage(path, Gradient(4, 4));
+    const std::string before = test::ReadWholeFile(path);
+    ASSERT_FALSE(before.empty());
+    const std::set<std::string> listing = Listing(dir);
+    {
+      // The old file fits under the limit; a 256 x 256 frame of noise does not.
+      FileSizeLimit limit(before.size() + 4096);
+      ASSERT_TRUE(limit.Ok());
+      const std::string message = ErrorMessage([&] { WriteImage(path, Noise(256, 256, 7)); });
+      EXPECT_NE(message.find(path), std::string::npos) << message;
+    }
+    EXPECT_EQ(test::ReadWholeFile(path), before) << name << ": the old image's bytes are untouched";
+    EXPECT_EQ(Listing(dir), listing) << name << ": no temporary left behind";
+  }
+  // A directory that stops taking files; permissions bind only a non-root user.
+  if (geteuid() != 0) {
+    const std::string locked = test::TempDir("atomic_locked");
+    WritePng(locked + "/old.png", Gradient(4, 4));
+    const std::string before = test::ReadWholeFile(locked + "/old.png");
+    std::filesystem::permissions(locked, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+    EXPECT_THROW(WritePng(locked + "/old.png", Gradient(8, 8)), Error);
+    std::filesystem::permissions(locked, std::filesystem::perms::owner_all);
+    EXPECT_EQ(test::ReadWholeFile(locked + "/old.png"), before);
+    EXPECT_EQ(Listing(locked), std::set<std::string>{"old.png"});
+  }
+}
+
+TEST(ImageIo, WriteThroughASymlinkKeepsTheLinkAndUpdatesItsTarget) {
+  namespace fs = std::filesystem;
+  const std::string dir = test::TempDir("atomic_symlink");
+  fs::create_directories(dir + "/images");
+  WritePng(dir + "/images/real.png", Gradient(4, 4));
+  fs::create_symlink("images/real.png", dir + "/link.png");  // relative, resolved from the link's folder
+  fs::create_symlink(dir + "/link.png", dir + "/chain.png");
+  const Frame frame = Gradient(6, 5);
+  WritePng(dir + "/chain.png", frame);
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir + "/chain.png")));
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir + "/link.png")));
+  EXPECT_EQ(fs::read_symlink(dir + "/link.png"), fs::path("images/real.png"));
+  EXPECT_EQ(ReadPng(dir + "/images/real.png").width, 6u) << "the link's target holds the new image";
+  EXPECT_EQ(Listing(dir), (std::set<std::string>{"chain.png", "images", "link.png"}));
+  EXPECT_EQ(Listing(dir + "/images"), std::set<std::string>{"real.png"});
+  // A dangling link: the write creates its target.
+  fs::create_symlink("images/new.exr", dir + "/dangling.exr");
+  WriteImage(dir + "/dangling.exr", frame);
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(dir + "/dangling.exr")));
+  EXPECT_EQ(ReadExr(dir + "/images/new.exr").rgba, frame.rgba);
+}
+
+TEST(ImageIo, ReplacedFileKeepsItsPermissions) {
+  const std::string path = test::TempDir("atomic_mode") + "/kept.png";
+  WritePng(path, Gradient(4, 4));
+  ASSERT_EQ(chmod(path.c_str(), 0640), 0);
+  WritePng(path, Gradient(5, 5));
+  struct stat st {};
+  ASSERT_EQ(stat(path.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 0640u);
+  EXPECT_EQ(ReadPng(path).width, 5u);
+}
+
+TEST(ImageIo, DevicesAreWrittenInPlaceAndReadOnlyFilesRefused) {
+  // Nothing to replace in a device: /dev/null takes the bytes and stays a device.
+  EXPECT_NO_THROW(WritePng("/dev/null", Gradient(4, 4)));
+  EXPECT_NO_THROW(WriteExr("/dev/null", Gradient(4, 4)));
+  EXPECT_NO_THROW(CheckOutputFile("/dev/null"));
+  EXPECT_TRUE(std::filesystem::is_character_file("/dev/null"));
+  if (geteuid() != 0) {
+    // The rename could replace a read-only file; the write refuses it as fopen would.
+    const std::string path = test::TempDir("atomic_read_only") + "/locked.png";
+    WritePng(path, Gradient(4, 4));
+    ASSERT_EQ(chmod(path.c_str(), 0444), 0);
+    const std::string before = test::ReadWholeFile(path);
+    EXPECT_NE(ErrorMessage([&] { WritePng(path, Gradient(5, 5)); }).find(path), std::string::npos);
+    EXPECT_EQ(test::ReadWholeFile(path), before);
+  }
+}
+
+TEST(ImageIo, RacingWritersLeaveAWholePng) {
+  // Writers replace one path while a reader decodes it: every read sees a
+  // whole image (the old or a new one), never a file cut short.
+  const std::string dir = test::TempDir("atomic_race");
+  const std::string path = dir + "/race.png";
+  std::vector<Frame> frames;
+  for (uint32_t i = 0; i < 3; ++i) frames.push_back(Noise(96, 64, 100 + i));
+  WritePng(path, frames[0]);
+  std::atomic<bool> done{false};
+  std::atomic<int> reads{0}, badReads{0}, writeErrors{0};
+  std::string firstBad;
+  std::thread reader([&] {
+    while (!done) {
+      try {
+        if (ReadPng(path).width != 96) ++badReads;
+      } catch (const Error& e) {
+        if (badReads++ == 0) firstBad = e.what();
+      }
+      ++reads;
+    }
+  });
+  std::vector<std::thread> writers;
+  for (size_t w = 0; w < frames.size(); ++w)
+    writers.emplace_back([&, w] {
+      for (int i = 0; i < 15; ++i) {
+        try {
+          WritePng(path, frames[w]);
+        } catch (const Error&) {
+          ++writeErrors;
+        }
+      }
+    });
+  for (std::thread& t : writers) t.join();
+  done = true;
+  reader.join();
+  EXPECT_EQ(writeErrors, 0);
+  EXPECT_EQ(badReads, 0) << "of " << reads << " reads; first: " << firstBad;
+  const Frame last = ReadPng(path);
+  bool matches = false;
+  for (const Frame& f : frames) {
+    const Frame expected = ReadPngAfterWrite(dir, f);
+    matches = matches || expected.rgba == last.rgba;
+  }
+  EXPECT_TRUE(matches) << "the file is one writer's image whole";
+  EXPECT_EQ(Listing(dir), (std::set<std::string>{"race.png", "expected.png"})) << "no temporary left behind";
+}
+
+TEST(ImageIo, CheckImageOutputRefusesBeforeAnyWrite) {
+  const std::string dir = test::TempDir("check_output");
+  std::filesystem::create_directories(dir + "/taken.png");
+  EXPECT_NO_THROW(CheckImageOutput(dir + "/fine.png"));
+  EXPECT_NO_THROW(CheckImageOutput(dir + "/FINE.EXR"));
+  EXPECT_NO_THROW(CheckOutputFile(dir + "/row.json"));
+  EXPECT_EQ(Listing(dir), std::set<std::string>{"taken.png"}) << "checking writes nothing";
+  struct Bad {
+    std::string path, mention;
+  } cases[] = {{dir + "/.png", "extension without a file name"},
+               {dir + "/x.tiff", "'.tiff'"},
+               {dir + "/missing/x.png", "does not exist"},
+               {dir + "/taken.png", "is a directory"},
+               {dir, "is a directory"},
+               {"/sys/x.png", "not writable"}};
+  for (const Bad& b : cases) {
+    const std::string message = ErrorMessage([&] { CheckImageOutput(b.path); });
+    EXPECT_NE(message.find(b.path), std::string::npos) << message;
+    EXPECT_NE(message.find(b.mention), std::string::npos) << message;
+  }
+  EXPECT_NE(ErrorMessage([&] { WriteImage(dir + "/.png", Gradient(2, 2)); }).find("without a file name"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 #pragma once
 
+#include <rendergirl/limits.h>
 #include <rendergirl/math.h>
 
 #include <cstdint>
@@ -41,7 +42,7 @@ struct RenderSettings {
   uint32_t width = 800;
   uint32_t height = 600;
   uint32_t spp = 1;       ///< stratified samples per pixel
-  uint32_t maxDepth = 4;  ///< reflection/refraction bounces (0..8)
+  uint32_t maxDepth = 4;  ///< reflection/refraction bounces (0..kMaxDepth)
   BvhMode bvh = BvhMode::Sah;
   /// Bottom levels with spatial splits (SBVH): fewer steps per ray, a slower
   /// build, more triangle entries; the same hits (SnapshotBuilder::Build).
@@ -50,10 +51,10 @@ struct RenderSettings {
   /// Count rays by kind (RenderStats); costs atomics, so benchmarks count in a
   /// separate run from the timed ones.
   bool countRays = false;
-  /// Largest accepted width * height (guards against absurd sizes before any allocation).
-  static constexpr uint64_t kMaxPixels = 16384ull * 16384ull;
-  static constexpr uint32_t kMaxDimension = 32768;
-  static constexpr uint32_t kMaxSpp = 65536;
+  /// The limits of rendergirl/limits.h, under the names older callers use.
+  static constexpr uint64_t kMaxPixels = kMaxImagePixels;
+  static constexpr uint32_t kMaxDimension = kMaxImageSide;
+  static constexpr uint32_t kMaxSpp = kMaxSamplesPerPixel;
 };
 
 /// Throws rg::Error naming the offending value when settings are out of range.

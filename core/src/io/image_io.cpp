@@ -1,16 +1,22 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
+#include <IexBaseExc.h>
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <png.h>
 #include <rendergirl/error.h>
 #include <rendergirl/image_io.h>
-#include <rendergirl/settings.h>
+#include <rendergirl/limits.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -19,6 +25,7 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
+#include <random>
 
 namespace rg {
 namespace {
@@ -115,30 +122,183 @@ struct FileCloser {
 };
 using FilePtr = std::unique_ptr<FILE, FileCloser>;
 
-/// Removes a half-written file unless Keep() is called.
-class PartialFile {
- public:
-  explicit PartialFile(const std::string& path) : m_path(path) {}
-  ~PartialFile() {
-    if (!m_keep) {
-      std::error_code ignored;
-      std::filesystem::remove(m_path, ignored);
-    }
-  }
-  PartialFile(const PartialFile&) = delete;
-  PartialFile& operator=(const PartialFile&) = delete;
-  void Keep() { m_keep = true; }
+namespace fs = std::filesystem;
 
- private:
-  std::string m_path;
-  bool m_keep = false;
+/// The file a write to `path` replaces: `path` itself, or the end of its chain
+/// of symbolic links (which may not exist yet), so the links survive the rename.
+fs::path ResolveTarget(const std::string& path) {
+  fs::path p = path;
+  for (int hops = 0;; ++hops) {
+    std::error_code ec;
+    if (!fs::is_symlink(fs::symlink_status(p, ec))) return p;
+    if (hops == 40) throw Error(fmt::format("cannot write '{}': too many levels of symbolic links", path));
+    fs::path link = fs::read_symlink(p, ec);
+    if (ec) throw Error(fmt::format("cannot write '{}': {}", path, ec.message()));
+    p = link.is_absolute() ? link : p.parent_path() / link;
+  }
+}
+
+fs::path DirectoryOf(const fs::path& file) {
+  return file.has_parent_path() ? file.parent_path() : fs::path(".");
+}
+
+/// Where a write to `path` lands.
+struct WriteTarget {
+  fs::path file;         ///< the regular file replaced (the end of a symlink chain), or the device written
+  bool inPlace = false;  ///< a device or FIFO (/dev/null, /dev/stdout): written straight into, nothing replaced
 };
 
-std::string LowerExtension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
+WriteTarget Locate(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) {
+    if (S_ISDIR(st.st_mode)) throw Error(fmt::format("cannot write '{}': it is a directory", path));
+    if (!S_ISREG(st.st_mode)) return {path, true};
+    // The rename would replace a read-only file too; refuse, as opening it for writing does.
+    if (::access(path.c_str(), W_OK) != 0)
+      throw Error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
+  }
+  return {ResolveTarget(path), false};
+}
+
+/// Creates a new, empty file beside `target` with a name no other writer uses
+/// (O_EXCL), mode 0666 less the umask as fopen would give. Returns -1 with errno set.
+int CreateSibling(const fs::path& target, std::string* created) {
+  static std::atomic<uint64_t> counter{0};
+  static thread_local std::mt19937_64 random{std::random_device{}()};
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    // The target's name, shortened so the temporary's stays under NAME_MAX.
+    const fs::path candidate =
+        DirectoryOf(target) / fmt::format(".{}.tmp-{}-{}-{:x}", target.filename().string().substr(0, 180), getpid(),
+                                          counter++, random() & 0xFFFFFF);
+    const int fd = ::open(candidate.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0) {
+      *created = candidate.string();
+      return fd;
+    }
+    if (errno != EEXIST) return -1;
+  }
+  errno = EEXIST;
+  return -1;
+}
+
+/// A write that replaces `path` whole or not at all: the bytes go to a
+/// temporary file in the target's directory, which Commit() flushes to the
+/// disk and renames over the target. Until then the old file is untouched,
+/// and the temporary is removed on any failure (the destructor). A device or
+/// FIFO is written in place: there is no file to replace.
+class AtomicFile {
+ public:
+  explicit AtomicFile(const std::string& path) : m_path(path) {
+    const WriteTarget target = Locate(path);
+    m_target = target.file;
+    m_inPlace = target.inPlace;
+    if (m_inPlace) {
+      m_file = std::fopen(path.c_str(), "wb");
+      if (!m_file) throw Error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
+      return;
+    }
+    const int fd = CreateSibling(m_target, &m_temp);
+    if (fd < 0) throw Error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
+    m_file = ::fdopen(fd, "wb");
+    if (!m_file) {
+      const int err = errno;
+      ::close(fd);
+      Discard();
+      throw Error(fmt::format("cannot create '{}': {}", path, std::strerror(err)));
+    }
+    // A replaced file keeps its permission bits; a new one gets fopen's.
+    struct stat old {};
+    if (::stat(m_target.c_str(), &old) == 0) (void)::fchmod(fd, old.st_mode & 07777);
+  }
+  ~AtomicFile() {
+    if (m_file) std::fclose(m_file);
+    if (!m_temp.empty()) Discard();
+  }
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  FILE* Get() const { return m_file; }
+
+  /// Flushes, syncs and closes the temporary, then renames it over the target.
+  void Commit() {
+    // Buffered data reaches the disk only here, so a full disk shows up now.
+    const bool written = std::fflush(m_file) == 0 && (m_inPlace || ::fsync(fileno(m_file)) == 0);
+    int err = errno;
+    const bool closed = std::fclose(m_file) == 0;
+    if (written && !closed) err = errno;
+    m_file = nullptr;
+    if (!written || !closed) throw Error(fmt::format("cannot write '{}': {}", m_path, std::strerror(err)));
+    if (m_inPlace) return;
+    if (std::rename(m_temp.c_str(), m_target.c_str()) != 0)
+      throw Error(fmt::format("cannot write '{}': {}", m_path, std::strerror(errno)));
+    m_temp.clear();
+    // The rename itself is durable once the directory is synced; some file
+    // systems cannot sync a directory, and the image is whole either way.
+    const int dir = ::open(DirectoryOf(m_target).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dir >= 0) {
+      (void)::fsync(dir);
+      ::close(dir);
+    }
+  }
+
+ private:
+  void Discard() {
+    ::unlink(m_temp.c_str());
+    m_temp.clear();
+  }
+
+  std::string m_path;
+  fs::path m_target;
+  std::string m_temp;
+  FILE* m_file = nullptr;
+  bool m_inPlace = false;
+};
+
+/// OpenEXR's output through our FILE*. OpenEXR swallows errors while it
+/// finishes a file in ~OutputFile, so a failure is also kept here to check after.
+class ExrStream final : public Imf::OStream {
+ public:
+  ExrStream(FILE* file, const std::string& name) : Imf::OStream(name.c_str()), m_file(file) {}
+  void write(const char c[], int n) override {
+    if (std::fwrite(c, 1, static_cast<size_t>(n), m_file) != static_cast<size_t>(n)) Fail();
+  }
+  uint64_t tellp() override {
+    const off_t at = ::ftello(m_file);
+    if (at < 0) Fail();
+    return static_cast<uint64_t>(at);
+  }
+  void seekp(uint64_t pos) override {
+    if (::fseeko(m_file, static_cast<off_t>(pos), SEEK_SET) != 0) Fail();
+  }
+  /// The first failure's message; empty when every call succeeded.
+  const std::string& Failure() const { return m_failure; }
+
+ private:
+  [[noreturn]] void Fail() {
+    if (m_failure.empty()) m_failure = std::strerror(errno ? errno : EIO);
+    throw IEX_NAMESPACE::IoExc(m_failure);
+  }
+
+  FILE* m_file;
+  std::string m_failure;
+};
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+/// ".png" or ".exr", lower-cased; throws naming the path otherwise.
+std::string ImageExtension(const std::string& path) {
+  const fs::path file = fs::path(path).filename();
+  const std::string ext = Lower(file.extension().string());
+  if (ext == ".png" || ext == ".exr") return ext;
+  // "dir/.png" is a hidden file without an extension, not a PNG without a name.
+  const std::string name = Lower(file.string());
+  if (name == ".png" || name == ".exr")
+    throw Error(fmt::format("cannot write '{}': '{}' is an extension without a file name", path, file.string()));
+  throw Error(fmt::format("cannot write '{}': unknown image extension '{}' (expected .png or .exr)", path,
+                          ext.empty() ? std::string("none") : ext));
 }
 
 }  // namespace
@@ -153,12 +313,43 @@ float SrgbToLinear(float v) {
   return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
 }
 
+void CheckOutputFile(const std::string& path) {
+  if (path.empty()) throw Error("cannot write '': the output path is empty");
+  const WriteTarget located = Locate(path);
+  if (located.inPlace) {
+    if (::access(path.c_str(), W_OK) != 0)
+      throw Error(fmt::format("cannot write '{}': {}", path, std::strerror(errno)));
+    return;
+  }
+  const fs::path& target = located.file;
+  std::error_code ec;
+  const fs::path dir = DirectoryOf(target);
+  const fs::file_status st = fs::status(dir, ec);
+  if (!fs::exists(st)) throw Error(fmt::format("cannot write '{}': directory '{}' does not exist", path, dir.string()));
+  if (!fs::is_directory(st)) throw Error(fmt::format("cannot write '{}': '{}' is not a directory", path, dir.string()));
+  // Permission bits say nothing to root or on a read-only mount: create the
+  // kind of file the write will create, and remove it.
+  std::string probe;
+  const int fd = CreateSibling(target, &probe);
+  if (fd < 0)
+    throw Error(fmt::format("cannot write '{}': directory '{}' is not writable ({})", path, dir.string(),
+                            std::strerror(errno)));
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
+void CheckImageOutput(const std::string& path) {
+  // A directory first: "out.png/" or a folder named like an image says more than its extension would.
+  std::error_code ec;
+  if (!path.empty() && fs::is_directory(path, ec))
+    throw Error(fmt::format("cannot write '{}': it is a directory", path));
+  ImageExtension(path);
+  CheckOutputFile(path);
+}
+
 void WriteImage(const std::string& path, const Frame& frame) {
-  const std::string ext = LowerExtension(path);
-  if (ext == ".png") return WritePng(path, frame);
-  if (ext == ".exr") return WriteExr(path, frame);
-  throw Error(fmt::format("cannot write '{}': unknown image extension '{}' (expected .png or .exr)", path,
-                          ext.empty() ? std::string("none") : ext));
+  if (ImageExtension(path) == ".png") return WritePng(path, frame);
+  return WriteExr(path, frame);
 }
 
 void WritePng(const std::string& path, const Frame& frame) {
@@ -172,10 +363,7 @@ void WritePng(const std::string& path, const Frame& frame) {
   std::vector<png_bytep> rows(frame.height);
   for (uint32_t y = 0; y < frame.height; ++y) rows[y] = pixels.data() + y * rowBytes;
 
-  FilePtr file(std::fopen(path.c_str(), "wb"));
-  if (!file) throw Error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
-  PartialFile partial(path);
-
+  AtomicFile file(path);
   PngContext context;
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &context, PngError, PngWarning);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
@@ -183,12 +371,10 @@ void WritePng(const std::string& path, const Frame& frame) {
     png_destroy_write_struct(&png, &info);
     throw Error(fmt::format("cannot write '{}': libpng could not allocate its state", path));
   }
-  const bool ok = PngWriteAll(png, info, file.get(), frame.width, frame.height, rows.data());
+  const bool ok = PngWriteAll(png, info, file.Get(), frame.width, frame.height, rows.data());
   png_destroy_write_struct(&png, &info);
   if (!ok) throw Error(fmt::format("cannot write '{}': {}", path, context.message));
-  // Buffered data reaches the disk only here, so a full disk shows up now.
-  if (std::fclose(file.release()) != 0) throw Error(fmt::format("cannot write '{}': {}", path, std::strerror(errno)));
-  partial.Keep();
+  file.Commit();
 }
 
 Frame ReadPng(const std::string& path) {
@@ -212,7 +398,7 @@ Frame ReadPng(const std::string& path) {
   size_t rowBytes = 0;
   if (!PngReadHeader(png, info, file.get(), &width, &height, &rowBytes))
     throw Error(fmt::format("cannot read '{}': {}", path, context.message));
-  if (width == 0 || height == 0 || static_cast<uint64_t>(width) * height > RenderSettings::kMaxPixels ||
+  if (width == 0 || height == 0 || static_cast<uint64_t>(width) * height > kMaxImagePixels ||
       rowBytes != static_cast<size_t>(width) * 4)
     throw Error(fmt::format("cannot read '{}': unsupported PNG layout ({}x{}, {} bytes per row)", path, width, height,
                             rowBytes));
@@ -235,12 +421,8 @@ Frame ReadPng(const std::string& path) {
 
 void WriteExr(const std::string& path, const Frame& frame) {
   CheckFrame(path, frame);
-  // OpenEXR opens the file itself; checking first gives the same wording as the PNG path.
-  {
-    FilePtr probe(std::fopen(path.c_str(), "wb"));
-    if (!probe) throw Error(fmt::format("cannot create '{}': {}", path, std::strerror(errno)));
-  }
-  PartialFile partial(path);
+  AtomicFile file(path);
+  ExrStream stream(file.Get(), path);
   try {
     const int width = static_cast<int>(frame.width);
     const int height = static_cast<int>(frame.height);
@@ -267,13 +449,15 @@ void WriteExr(const std::string& path, const Frame& frame) {
     if (!frame.object.empty()) insert("object", Imf::UINT, frame.object.data(), sizeof(uint32_t));
     if (!frame.triangle.empty()) insert("triangle", Imf::UINT, frame.triangle.data(), sizeof(uint32_t));
 
-    Imf::OutputFile file(path.c_str(), header);
-    file.setFrameBuffer(buffer);
-    file.writePixels(height);
+    Imf::OutputFile out(stream, header);
+    out.setFrameBuffer(buffer);
+    out.writePixels(height);
   } catch (const std::exception& e) {
-    throw Error(fmt::format("cannot write '{}': {}", path, e.what()));
+    throw Error(fmt::format("cannot write '{}': {}", path, stream.Failure().empty() ? e.what() : stream.Failure()));
   }
-  partial.Keep();
+  // ~OutputFile wrote the offset table, and reports no failure of its own.
+  if (!stream.Failure().empty()) throw Error(fmt::format("cannot write '{}': {}", path, stream.Failure()));
+  file.Commit();
 }
 
 Frame ReadExr(const std::string& path) {
@@ -282,7 +466,7 @@ Frame ReadExr(const std::string& path) {
     const Imath::Box2i window = file.header().dataWindow();
     const int64_t width = static_cast<int64_t>(window.max.x) - window.min.x + 1;
     const int64_t height = static_cast<int64_t>(window.max.y) - window.min.y + 1;
-    if (width <= 0 || height <= 0 || static_cast<uint64_t>(width * height) > RenderSettings::kMaxPixels)
+    if (width <= 0 || height <= 0 || static_cast<uint64_t>(width * height) > kMaxImagePixels)
       throw Error(fmt::format("cannot read '{}': unsupported image size {}x{}", path, width, height));
 
     Frame frame;
