@@ -5,16 +5,21 @@
 
 #include <rendergirl/defaults.h>
 #include <rendergirl/error.h>
-#include <rendergirl/facades.h>
 #include <rendergirl/image_io.h>
+#include <rendergirl/limits.h>
 #include <rendergirl/log.h>
+#include <rendergirl/parse.h>
+#include <rendergirl/session.h>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <unistd.h>
@@ -43,9 +48,12 @@ struct RenderOptions {
 };
 
 void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
-  cmd->add_option("--width", o.width, "image width in pixels")->capture_default_str();
-  cmd->add_option("--height", o.height, "image height in pixels")->capture_default_str();
-  cmd->add_option("--spp", o.spp, "samples per pixel (stratified)")->capture_default_str();
+  cmd->add_option("--width", o.width, fmt::format("image width in pixels (1..{})", kMaxImageSide))
+      ->capture_default_str();
+  cmd->add_option("--height", o.height, fmt::format("image height in pixels (1..{})", kMaxImageSide))
+      ->capture_default_str();
+  cmd->add_option("--spp", o.spp, fmt::format("samples per pixel, stratified (1..{})", kMaxSamplesPerPixel))
+      ->capture_default_str();
   cmd->add_option("--camera-pos", o.cameraPos, "camera position X,Y,Z (default: frame the scene from +Z)");
   cmd->add_option("--camera-target", o.cameraTarget, "point the camera looks at X,Y,Z");
   cmd->add_option("--camera-up", o.cameraUp, "camera up vector X,Y,Z (default 0,1,0)");
@@ -60,18 +68,21 @@ void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
   cmd->add_option("--bvh", o.bvh, BvhModeList(" | "))->capture_default_str();
   cmd->add_flag("--spatial-splits", o.spatialSplits,
                 "build the bottom levels with spatial splits (SBVH): faster rays, slower build, same hits");
-  cmd->add_option("--max-depth", o.maxDepth, "reflection/refraction depth (0..8)")->capture_default_str();
+  cmd->add_option("--max-depth", o.maxDepth, fmt::format("reflection/refraction depth (0..{})", kMaxDepth))
+      ->capture_default_str();
   cmd->add_flag("-v,--verbose", o.verbose, "log progress details to stderr");
 }
 
 struct Prepared {
-  SceneSnapshot snapshot;
-  Camera camera;
   RenderSettings settings;
+  BvhStats bvh;
   ObjLoadReport report;
 };
 
-Prepared Prepare(const RenderOptions& o) {
+// Loads the scene into the session, sets its camera, world and lights from
+// the options, and builds the BVH; the session adds the default light when
+// no --light is given.
+Prepared Prepare(Session& session, const RenderOptions& o) {
   Prepared p;
   p.settings.width = o.width;
   p.settings.height = o.height;
@@ -86,30 +97,25 @@ Prepared Prepare(const RenderOptions& o) {
   std::vector<console::LightSpec> lights;
   for (const auto& l : o.lights) lights.push_back(console::ParseLight(l));
   std::optional<Vec3> world;
-  if (!o.world.empty()) world = console::ParseVec3("--world", o.world);
+  if (!o.world.empty()) world = ParseVec3("--world", o.world);
 
-  SceneManager& sm = SceneManager::Get();
-  sm.Initialize();
-  p.report = sm.LoadObj(o.scene);
-  Scene& scene = sm.GetScene();
-  if (world) scene.SetWorldColor(*world);
-
-  const Bounds bounds = scene.WorldBounds();
+  p.report = session.LoadObj(o.scene);
   const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
-  p.camera = FrameBounds(bounds, o.fov, aspect);
-  p.camera.fovYDeg = o.fov;
-  if (!o.cameraPos.empty()) p.camera.position = console::ParseVec3("--camera-pos", o.cameraPos);
-  if (!o.cameraTarget.empty()) p.camera.target = console::ParseVec3("--camera-target", o.cameraTarget);
-  if (!o.cameraUp.empty()) p.camera.up = console::ParseVec3("--camera-up", o.cameraUp);
-  (void)MakeDeviceCamera(p.camera, o.width, o.height);  // reject a degenerate camera now, with its reason
-  scene.SetCamera(p.camera);
+  Camera camera = session.FrameScene(o.fov, aspect);
+  if (!o.cameraPos.empty()) camera.position = ParseVec3("--camera-pos", o.cameraPos);
+  if (!o.cameraTarget.empty()) camera.target = ParseVec3("--camera-target", o.cameraTarget);
+  if (!o.cameraUp.empty()) camera.up = ParseVec3("--camera-up", o.cameraUp);
+  ValidateCamera(camera, o.width, o.height);  // reject a degenerate camera now, with its reason
 
+  Scene& scene = session.EditScene();
+  if (world) scene.SetWorldColor(*world);
+  scene.SetCamera(camera);
+  const Bounds bounds = scene.WorldBounds();
   for (auto& spec : lights) {
     if (!spec.hasIntensity) spec.light.intensity = AutoPointIntensity(spec.light.position, bounds);
     scene.AddLight(spec.light);
   }
-  if (scene.Lights().empty()) scene.AddLight(DefaultLight(p.camera, bounds));
-  p.snapshot = sm.Snapshot(p.settings.bvh, p.settings.spatialSplits);
+  p.bvh = session.Prepare(p.settings);
   return p;
 }
 
@@ -135,37 +141,22 @@ class ProgressBar {
   int m_last = -1;
 };
 
-Renderer& OpenDevice(const std::string& spec) {
-  RenderGirlShared& shared = RenderGirlShared::Get();
-  shared.Initialize(spec);
-  return shared.GetRenderer();
-}
-
-// "NAME" on one device, "N devices (A + B)" on several.
-std::string DeviceLabel(const Renderer& renderer) {
-  const auto devices = renderer.Devices();
-  if (devices.size() == 1) return devices[0].name;
-  std::string names;
-  for (const auto& d : devices) names += (names.empty() ? "" : " + ") + d.name;
-  return fmt::format("{} devices ({})", devices.size(), names);
-}
-
-int RunRender(const RenderOptions& o) {
-  std::string ext = o.output.size() >= 4 ? o.output.substr(o.output.size() - 4) : "";
+int RunRender(Session& session, const RenderOptions& o) {
+  // The output is checked before the scene loads: a bad path fails now, not after the render.
+  CheckImageOutput(o.output);
+  std::string ext = std::filesystem::path(o.output).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext != ".png" && ext != ".exr")
-    throw Error(fmt::format("output '{}' must end in .png or .exr", o.output));
   if (!o.aov.empty() && ext != ".exr") throw Error("--aov needs an .exr output (PNG holds colour only)");
-  Prepared p = Prepare(o);
-  Renderer& renderer = OpenDevice(o.device);
+  Prepared p = Prepare(session, o);
+  session.Open(o.device);
   ProgressBar bar;
-  Frame frame = renderer.Render(p.snapshot, p.camera, p.settings, [&](float f) { bar.Update(f); });
+  Frame frame = session.Render(p.settings, [&](float f) { bar.Update(f); });
   bar.Finish();
   WriteImage(o.output, frame);
-  const RenderStats& st = renderer.LastStats();
+  const RenderStats st = session.LastStats();
   double raysPerSecond = st.totalMs > 0 ? st.primaryRays / (st.totalMs * 1e-3) : 0.0;
   fmt::print("{}: {}x{} {} spp on {} | bvh {} built in {:.1f} ms | render {:.1f} ms | {:.2f} M primary rays/s\n",
-             o.output, o.width, o.height, o.spp, DeviceLabel(renderer), o.bvh, p.snapshot.stats.buildMs, st.totalMs,
+             o.output, o.width, o.height, o.spp, session.DeviceLabel(), o.bvh, p.bvh.buildMs, st.totalMs,
              raysPerSecond * 1e-6);
   return 0;
 }
@@ -180,11 +171,9 @@ int RunDevices() {
   return 0;
 }
 
-int RunInfo(const std::string& path, const std::string& bvh, bool spatialSplits) {
-  SceneManager& sm = SceneManager::Get();
-  sm.Initialize();
-  ObjLoadReport report = sm.LoadObj(path);
-  Scene& scene = sm.GetScene();
+int RunInfo(Session& session, const std::string& path, const std::string& bvh, bool spatialSplits) {
+  session.LoadObj(path);
+  const Scene& scene = session.GetScene();
   SceneStats s = scene.Stats();
   Bounds b = scene.WorldBounds();
   fmt::print("scene: {}\n", path);
@@ -198,16 +187,17 @@ int RunInfo(const std::string& path, const std::string& bvh, bool spatialSplits)
   if (bvh.empty()) modes.assign(std::begin(kBvhModes), std::end(kBvhModes));
   else modes = {ParseBvhMode(bvh)};
   for (BvhMode m : modes) {
-    SceneSnapshot snap = sm.Snapshot(m, spatialSplits);
-    const BvhStats& st = snap.stats;
+    RenderSettings settings;
+    settings.bvh = m;
+    settings.spatialSplits = spatialSplits;
+    const BvhStats st = session.Prepare(settings);
     fmt::print(
         "bvh {}{}: build {:.2f} ms | top nodes {} | bottom nodes {} | leaves {} | max depth {} | triangles {}{} | "
         "skipped {} degenerate, {} non-finite | SAH cost top {:.2f} bottom {:.2f} | {} bytes BVH, {} bytes scene\n",
         BvhModeName(m), st.spatialSplits ? " (spatial splits)" : "", st.buildMs, st.topNodes, st.bottomNodes,
         st.leaves, st.maxDepth, st.triangles,
         st.references != st.triangles ? fmt::format(" ({} references)", st.references) : std::string(),
-        st.skippedDegenerate, st.skippedNonFinite, st.topSahCost, st.bottomSahCost, snap.BvhBytes(),
-        snap.SceneBytes());
+        st.skippedDegenerate, st.skippedNonFinite, st.topSahCost, st.bottomSahCost, st.bvhBytes, st.sceneBytes);
   }
   return 0;
 }
@@ -219,39 +209,63 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-int RunBench(const RenderOptions& o) {
+// One line (scripts read rows as JSON Lines) laid out as `{"key": value, ...}`,
+// the layout scripts and tests have always matched; nlohmann::json writes each
+// key and value, so quotes, backslashes and control characters in a scene path
+// are escaped, and bytes that are not UTF-8 become U+FFFD, not an exception.
+std::string OneLineJson(const nlohmann::ordered_json& value) {
+  auto scalar = [](const nlohmann::ordered_json& v) {
+    return v.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+  };
+  std::string out;
+  if (value.is_object()) {
+    for (const auto& [key, item] : value.items())
+      out += (out.empty() ? "" : ", ") + scalar(key) + ": " + OneLineJson(item);
+    return "{" + out + "}";
+  }
+  if (value.is_array()) {
+    for (const auto& item : value) out += (out.empty() ? "" : ", ") + OneLineJson(item);
+    return "[" + out + "]";
+  }
+  return scalar(value);
+}
+
+int RunBench(Session& session, const RenderOptions& o) {
   if (o.repeat == 0) throw Error("--repeat must be at least 1");
-  Prepared p = Prepare(o);
-  Renderer& renderer = OpenDevice(o.device);
+  if (!o.json.empty()) CheckOutputFile(o.json);
+  Prepared p = Prepare(session, o);
+  session.Open(o.device);
+  const std::vector<DeviceInfo> devices = session.Devices();
   std::vector<double> kernelMs, totalMs, uploadMs, launchMs, readbackMs;
   // Per device over the timed renders: rows, samples, busy and kernel milliseconds.
-  const size_t deviceCount = renderer.Devices().size();
+  const size_t deviceCount = devices.size();
   std::vector<std::vector<double>> devRows(deviceCount), devSamples(deviceCount), devBusy(deviceCount),
       devKernel(deviceCount), devBands(deviceCount);
   uint64_t primary = static_cast<uint64_t>(o.width) * o.height, shadow = 0, secondary = 0;
   if (o.traceOnly) {
-    kernelMs = renderer.TimeTraceOnly(p.snapshot, p.camera, p.settings, o.repeat);
+    kernelMs = session.TimeTraceOnly(p.settings, o.repeat);
     totalMs = kernelMs;
   } else {
     // The warm-up counts rays by kind; counts do not depend on timing, so the
     // timed renders run without the counters' atomics.
     RenderSettings counting = p.settings;
     counting.countRays = true;
-    renderer.Render(p.snapshot, p.camera, counting);
-    primary = renderer.LastStats().primaryRays;
-    shadow = renderer.LastStats().shadowRays;
-    secondary = renderer.LastStats().secondaryRays;
+    session.Render(counting);
+    primary = session.LastStats().primaryRays;
+    shadow = session.LastStats().shadowRays;
+    secondary = session.LastStats().secondaryRays;
     // Frame after frame into one Frame, as an animation would: the figure is
     // the steady per-frame cost, not the page faults of a fresh image.
     Frame frame;
     for (uint32_t i = 0; i < o.repeat; ++i) {
-      renderer.Render(p.snapshot, p.camera, p.settings, frame);
-      kernelMs.push_back(renderer.LastStats().kernelMs);
-      totalMs.push_back(renderer.LastStats().totalMs);
-      uploadMs.push_back(renderer.LastStats().uploadMs);
-      launchMs.push_back(renderer.LastStats().launchMs);
-      readbackMs.push_back(renderer.LastStats().readbackMs);
-      const auto& per = renderer.LastStats().devices;
+      session.Render(p.settings, frame);
+      const RenderStats st = session.LastStats();
+      kernelMs.push_back(st.kernelMs);
+      totalMs.push_back(st.totalMs);
+      uploadMs.push_back(st.uploadMs);
+      launchMs.push_back(st.launchMs);
+      readbackMs.push_back(st.readbackMs);
+      const auto& per = st.devices;
       for (size_t d = 0; d < std::min(per.size(), deviceCount); ++d) {
         devRows[d].push_back(per[d].rows);
         devSamples[d].push_back(static_cast<double>(per[d].samples));
@@ -265,55 +279,81 @@ int RunBench(const RenderOptions& o) {
   // Trace-only figures are kernel time; rendered figures include the host side of the render.
   const double seconds = (o.traceOnly ? kMed : tMed) * 1e-3;
   auto perSecond = [&](uint64_t n) { return seconds > 0 ? static_cast<double>(n) / seconds : 0.0; };
-  const SceneSnapshot& snap = p.snapshot;
-  const double triangles = std::max<double>(1.0, static_cast<double>(snap.stats.triangles));
-  std::string json = fmt::format(
-      "{{\"device\": \"{}\", \"platform\": \"{}\", \"scene\": \"{}\", \"bvh\": \"{}\", \"width\": {}, "
-      "\"height\": {}, \"spp\": {}, \"max_depth\": {}, \"trace_only\": {}, \"repeat\": {}, \"triangles\": {}, "
-      "\"references\": {}, \"spatial_splits\": {}, "
-      "\"build_ms\": {:.3f}, \"top_nodes\": {}, \"bottom_nodes\": {}, \"top_sah_cost\": {:.4f}, "
-      "\"bottom_sah_cost\": {:.4f}, \"bvh_bytes\": {}, \"scene_bytes\": {}, \"bytes_per_triangle\": {:.2f}, "
-      "\"kernel_ms_median\": {:.3f}, \"total_ms_median\": {:.3f}, \"primary_rays\": {}, \"shadow_rays\": {}, "
-      "\"secondary_rays\": {}, \"primary_rays_per_s\": {:.1f}, \"shadow_rays_per_s\": {:.1f}, "
-      "\"secondary_rays_per_s\": {:.1f}, \"rays_per_s\": {:.1f}{}}}",
-      renderer.Device().name, renderer.Device().platform, o.scene, o.bvh, o.width, o.height,
-      o.traceOnly ? 1 : o.spp, o.maxDepth, o.traceOnly ? "true" : "false", o.repeat, snap.stats.triangles,
-      snap.stats.references, snap.stats.spatialSplits ? "true" : "false",
-      snap.stats.buildMs, snap.stats.topNodes, snap.stats.bottomNodes, snap.stats.topSahCost,
-      snap.stats.bottomSahCost, snap.BvhBytes(), snap.SceneBytes(),
-      static_cast<double>(snap.BvhBytes() + snap.SceneBytes()) / triangles, kMed, tMed, primary, shadow, secondary,
-      perSecond(primary), perSecond(shadow), perSecond(secondary), perSecond(primary + shadow + secondary),
-      // Where a shaded render's host time goes: upload (0 once cached), launches, read-back.
-      o.traceOnly ? std::string()
-                  : fmt::format(", \"upload_ms_median\": {:.3f}, \"launch_ms_median\": {:.3f}, "
-                                "\"readback_ms_median\": {:.3f}",
-                                Median(uploadMs), Median(launchMs), Median(readbackMs)));
+  const BvhStats& bvh = p.bvh;
+  const double triangles = std::max<double>(1.0, static_cast<double>(bvh.triangles));
+  // Rounded as the figures are meaningful (microseconds, 1e-4 of a cost): rows stay short and diffable.
+  auto fixed = [](double v, int digits) {
+    const double scale = std::pow(10.0, digits);
+    return std::round(v * scale) / scale;
+  };
+  nlohmann::ordered_json row = {
+      {"device", devices[0].name},
+      {"platform", devices[0].platform},
+      {"scene", o.scene},
+      {"bvh", o.bvh},
+      {"width", o.width},
+      {"height", o.height},
+      {"spp", o.traceOnly ? 1u : o.spp},
+      {"max_depth", o.maxDepth},
+      {"trace_only", o.traceOnly},
+      {"repeat", o.repeat},
+      {"triangles", bvh.triangles},
+      {"references", bvh.references},
+      {"spatial_splits", bvh.spatialSplits},
+      {"build_ms", fixed(bvh.buildMs, 3)},
+      {"top_nodes", bvh.topNodes},
+      {"bottom_nodes", bvh.bottomNodes},
+      {"top_sah_cost", fixed(bvh.topSahCost, 4)},
+      {"bottom_sah_cost", fixed(bvh.bottomSahCost, 4)},
+      {"bvh_bytes", bvh.bvhBytes},
+      {"scene_bytes", bvh.sceneBytes},
+      {"bytes_per_triangle", fixed(static_cast<double>(bvh.bvhBytes + bvh.sceneBytes) / triangles, 2)},
+      {"kernel_ms_median", fixed(kMed, 3)},
+      {"total_ms_median", fixed(tMed, 3)},
+      {"primary_rays", primary},
+      {"shadow_rays", shadow},
+      {"secondary_rays", secondary},
+      {"primary_rays_per_s", fixed(perSecond(primary), 1)},
+      {"shadow_rays_per_s", fixed(perSecond(shadow), 1)},
+      {"secondary_rays_per_s", fixed(perSecond(secondary), 1)},
+      {"rays_per_s", fixed(perSecond(primary + shadow + secondary), 1)},
+  };
+  if (!o.traceOnly) {
+    // Where a shaded render's host time goes: upload (0 once cached), launches, read-back.
+    row["upload_ms_median"] = fixed(Median(uploadMs), 3);
+    row["launch_ms_median"] = fixed(Median(launchMs), 3);
+    row["readback_ms_median"] = fixed(Median(readbackMs), 3);
+  }
   if (!o.traceOnly && deviceCount > 1) {
     // How the frame was shared: per device medians; balance is the least busy
     // device's time over the busiest's (1: every device worked to the end).
-    std::string list;
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
     double minBusy = 0.0, maxBusy = 0.0, samplesAll = 0.0;
     for (size_t d = 0; d < deviceCount; ++d) samplesAll += Median(devSamples[d]);
-    const auto devices = renderer.Devices();
     for (size_t d = 0; d < deviceCount; ++d) {
       const double busy = Median(devBusy[d]);
       minBusy = d == 0 ? busy : std::min(minBusy, busy);
       maxBusy = std::max(maxBusy, busy);
-      list += fmt::format(
-          "{}{{\"name\": \"{}\", \"type\": \"{}\", \"rows_median\": {:.1f}, \"bands_median\": {:.1f}, "
-          "\"sample_share\": {:.4f}, \"busy_ms_median\": {:.3f}, \"kernel_ms_median\": {:.3f}}}",
-          d ? ", " : "", devices[d].name, devices[d].type, Median(devRows[d]), Median(devBands[d]),
-          samplesAll > 0 ? Median(devSamples[d]) / samplesAll : 0.0, busy, Median(devKernel[d]));
+      list.push_back({{"name", devices[d].name},
+                      {"type", devices[d].type},
+                      {"rows_median", fixed(Median(devRows[d]), 1)},
+                      {"bands_median", fixed(Median(devBands[d]), 1)},
+                      {"sample_share", fixed(samplesAll > 0 ? Median(devSamples[d]) / samplesAll : 0.0, 4)},
+                      {"busy_ms_median", fixed(busy, 3)},
+                      {"kernel_ms_median", fixed(Median(devKernel[d]), 3)}});
     }
-    json.pop_back();
-    json += fmt::format(", \"device_spec\": \"{}\", \"device_count\": {}, \"balance\": {:.4f}, \"devices\": [{}]}}",
-                        o.device, deviceCount, maxBusy > 0 ? minBusy / maxBusy : 0.0, list);
+    row["device_spec"] = o.device;
+    row["device_count"] = deviceCount;
+    row["balance"] = fixed(maxBusy > 0 ? minBusy / maxBusy : 0.0, 4);
+    row["devices"] = std::move(list);
   }
+  const std::string json = OneLineJson(row);
   fmt::print("{}\n", json);
   if (!o.json.empty()) {
     std::ofstream out(o.json);
-    if (!out) throw Error(fmt::format("cannot write '{}'", o.json));
     out << json << "\n";
+    out.close();
+    if (!out) throw Error(fmt::format("cannot write '{}'", o.json));
   }
   return 0;
 }
@@ -352,11 +392,12 @@ int main(int argc, char** argv) {
   rg::cli::LogToStderr();
   SetLogLevel(o.verbose ? LogLevel::Info : LogLevel::Warning);
   int code = 1;
+  Session session;
   try {
-    if (*render) code = RunRender(o);
+    if (*render) code = RunRender(session, o);
     else if (*devices) code = RunDevices();
-    else if (*info) code = RunInfo(o.scene, infoBvh, infoSpatial);
-    else if (*bench) code = RunBench(o);
+    else if (*info) code = RunInfo(session, o.scene, infoBvh, infoSpatial);
+    else if (*bench) code = RunBench(session, o);
   } catch (const std::exception& e) {
     std::string msg = e.what();
     // One line on stderr; compiler logs and multi-line messages stay readable after it.
@@ -365,7 +406,6 @@ int main(int argc, char** argv) {
     if (nl != std::string::npos) std::fprintf(stderr, "%s\n", msg.substr(nl + 1).c_str());
     code = 1;
   }
-  RenderGirlShared::Get().Shutdown();
-  SceneManager::Get().Shutdown();
+  session.Shutdown();
   return code;
 }

@@ -52,8 +52,6 @@ class App : public wxApp {
 
   int OnExit() override {
     SetLogSink({});
-    RenderGirlShared::Get().Shutdown();
-    SceneManager::Get().Shutdown();
     return wxApp::OnExit();
   }
 

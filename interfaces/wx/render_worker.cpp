@@ -69,7 +69,11 @@ void RenderWorker::Stop() {
 }
 
 void RenderWorker::Run() {
-  SceneManager::Get().Initialize();
+  // The devices are released on this thread, before the window goes.
+  struct Release {
+    Session& session;
+    ~Release() { session.Shutdown(); }
+  } release{m_session};
   for (;;) {
     Job job;
     {
@@ -109,9 +113,8 @@ LoadResult RenderWorker::DoLoad(const std::string& path) {
   r.path = path;
   const auto start = Clock::now();
   try {
-    SceneManager& sm = SceneManager::Get();
-    ObjLoadReport report = sm.LoadObj(path);
-    Scene& scene = sm.GetScene();
+    ObjLoadReport report = m_session.LoadObj(path);
+    const Scene& scene = m_session.GetScene();
     r.stats = scene.Stats();
     r.bounds = scene.WorldBounds();
     r.warnings = static_cast<uint32_t>(report.warnings.size());
@@ -134,25 +137,23 @@ RenderResult RenderWorker::DoRender(const RenderRequest& request) {
       r.seconds = SecondsSince(start);
       return r;
     }
-    SceneManager& sm = SceneManager::Get();
-    Scene& scene = sm.GetScene();
+    // Only what changed reaches the device: a camera or light edit uploads
+    // no geometry (the session's change tracking).
+    Scene& scene = m_session.EditScene();
     scene.SetCamera(request.camera);
-    scene.ClearLights();
     Light light = request.light;
     if (request.autoIntensity) light.intensity = AutoPointIntensity(light.position, scene.WorldBounds());
-    scene.AddLight(light);
+    scene.SetLights(std::span(&light, 1));
     scene.SetWorldColor(request.world);
-    RenderGirlShared& shared = RenderGirlShared::Get();
-    shared.Initialize(request.device);
-    for (const DeviceInfo& d : shared.GetRenderer().Devices())
-      r.deviceName += (r.deviceName.empty() ? "" : " + ") + d.name;
+    m_session.Open(request.device);
+    for (const DeviceInfo& d : m_session.Devices()) r.deviceName += (r.deviceName.empty() ? "" : " + ") + d.name;
     if (m_cancel.load()) {
       r.cancelled = true;
     } else {
-      // Renderer::Render clears a cancel made before it starts, so the
-      // request is passed on from the progress callback, after each launch.
-      Frame frame = shared.Render(request.settings, [&](float fraction) {
-        if (m_cancel.load()) shared.Cancel();
+      // The worker's own flag is passed on after each launch, so a cancel of
+      // a job that is about to start stops it too.
+      Frame frame = m_session.Render(request.settings, [&](float fraction) {
+        if (m_cancel.load()) m_session.Cancel();
         if (m_callbacks.progress) m_callbacks.progress(request.id, fraction);
       });
       r.cancelled = !frame.complete;

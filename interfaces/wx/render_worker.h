@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 // The one thread that calls the core: loads scenes and renders through the
-// SceneManager and RenderGirlShared facades, one job at a time, so the window
-// never waits on a BVH build, a kernel compile or a render.
+// app's render session, one job at a time, so the window never waits on a
+// BVH build, a kernel compile or a render.
 #pragma once
 
-#include <rendergirl/facades.h>
+#include <rendergirl/session.h>
 #include <rendergirl/scene.h>
 #include <rendergirl/settings.h>
 
@@ -32,7 +32,7 @@ struct RenderRequest {
   bool autoIntensity = true;  ///< scale the light as the console does for a light without intensity
   Vec3 world{0.05f, 0.05f, 0.05f};
   RenderSettings settings;
-  std::string device;  ///< spec for RenderGirlShared::Initialize ("" = first GPU, else CPU)
+  std::string device;  ///< spec for Session::Open ("" = first GPU, else CPU)
 };
 
 /// The outcome of a render job.
@@ -103,6 +103,7 @@ class RenderWorker {
   std::optional<RenderRequest::Kind> m_runningKind;
   bool m_stop = false;
   std::atomic<bool> m_cancel{false};  ///< the running job should stop
+  Session m_session;  ///< used by the worker thread only (Cancel() from any)
   std::thread m_thread;
 };
 

@@ -4,6 +4,7 @@
 #include <rendergirl/device.h>
 #include <rendergirl/error.h>
 #include <rendergirl/facades.h>
+#include <rendergirl/renderer.h>
 
 #include "support/io_test_util.h"
 #include "support/test_paths.h"

@@ -2,6 +2,7 @@
 // The console's contract: exit codes, one-line error messages naming the bad
 // file/line/value, outputs written as asked.
 #include <rendergirl/image_io.h>
+#include <rendergirl/limits.h>
 
 #include "support/io_test_util.h"
 #include "support/run_program.h"
@@ -9,12 +10,14 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -39,6 +42,39 @@ std::string Cornell() { return fmt::format("'{}'", test::BundledScene("cornell_b
 
 // The first line of stderr, which the contract says starts with "error: ".
 std::string FirstLine(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+// A JSON text parsed, or a test failure naming the text.
+nlohmann::json ParseJson(const std::string& text) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    ADD_FAILURE() << "not JSON (" << e.what() << "): " << text;
+    return nlohmann::json::object();
+  }
+}
+
+// The last line of stdout, where `bench` prints its row.
+std::string LastLine(const std::string& s) {
+  std::string t = s;
+  while (!t.empty() && t.back() == '\n') t.pop_back();
+  const size_t nl = t.rfind('\n');
+  return nl == std::string::npos ? t : t.substr(nl + 1);
+}
+
+// The fields the console contract names, with their JSON types, as bench/check_rows.py reads them.
+void ExpectContractedFields(const nlohmann::json& row) {
+  for (const char* key : {"device", "platform", "scene", "bvh"})
+    EXPECT_TRUE(row.contains(key) && row[key].is_string()) << key << " in " << row.dump();
+  for (const char* key : {"width", "height", "spp", "max_depth", "repeat", "triangles", "references", "top_nodes",
+                          "bottom_nodes", "bvh_bytes", "scene_bytes", "primary_rays", "shadow_rays", "secondary_rays"})
+    EXPECT_TRUE(row.contains(key) && row[key].is_number_integer()) << key << " in " << row.dump();
+  for (const char* key : {"build_ms", "top_sah_cost", "bottom_sah_cost", "bytes_per_triangle", "kernel_ms_median",
+                          "total_ms_median", "primary_rays_per_s", "shadow_rays_per_s", "secondary_rays_per_s",
+                          "rays_per_s"})
+    EXPECT_TRUE(row.contains(key) && row[key].is_number_float()) << key << " in " << row.dump();
+  for (const char* key : {"trace_only", "spatial_splits"})
+    EXPECT_TRUE(row.contains(key) && row[key].is_boolean()) << key << " in " << row.dump();
+}
 
 TEST(ConsoleCli, HelpExitsZeroForEveryCommand) {
   for (const char* cmd : {"--help", "render --help", "devices --help", "info --help", "bench --help"}) {
@@ -180,6 +216,69 @@ TEST(ConsoleCli, UnwritableOutputIsReported) {
   EXPECT_NE(FirstLine(r.err).find("/nonexistent-dir/x.png"), std::string::npos) << r.err;
 }
 
+TEST(ConsoleCli, BadOutputsAreRefusedBeforeTheSceneLoads) {
+  // The scene does not exist: an error that names the output, not the scene,
+  // shows the output was checked first, before any loading or rendering.
+  const std::string dir = test::TempDir("cli_outputs_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir + "/taken.png");
+  struct Bad {
+    std::string output, mention;
+  } cases[] = {
+      {".png", "extension without a file name"},
+      {dir + "/.EXR", "extension without a file name"},
+      {"x.tiff", "unknown image extension '.tiff'"},
+      {dir + "/x", "unknown image extension 'none'"},
+      {dir + "/missing/x.png", "does not exist"},
+      {dir + "/taken.png/x.png/y.png", "does not exist"},
+      {dir, "is a directory"},
+      {dir + "/taken.png", "is a directory"},
+      {dir + "/taken.png/", "is a directory"},
+      // Permission bits do not stop root; sysfs refuses new files to everyone.
+      {"/sys/x.png", "not writable"},
+  };
+  for (const Bad& b : cases) {
+    Result r = RunConsole("render /nonexistent.obj -o '" + b.output + "' --width 8 --height 8");
+    EXPECT_EQ(r.code, 1) << b.output;
+    EXPECT_EQ(FirstLine(r.err).rfind("error: ", 0), 0u) << b.output << ": " << r.err;
+    EXPECT_NE(FirstLine(r.err).find(b.output), std::string::npos) << b.output << ": " << r.err;
+    EXPECT_NE(FirstLine(r.err).find(b.mention), std::string::npos) << b.output << ": " << r.err;
+    EXPECT_EQ(r.err.find("/nonexistent.obj"), std::string::npos) << b.output << ": " << r.err;
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "one line: " << r.err;
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir + "/taken.png")) << "nothing written inside the directory";
+  if (geteuid() != 0) {
+    const std::string locked = dir + "/locked";
+    std::filesystem::create_directories(locked);
+    std::filesystem::permissions(locked, std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+    Result r = RunConsole("render /nonexistent.obj -o '" + locked + "/x.png'");
+    std::filesystem::permissions(locked, std::filesystem::perms::owner_all);
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(FirstLine(r.err).find("not writable"), std::string::npos) << r.err;
+  }
+  // The same check for bench's --json, before the scene loads.
+  Result bench = RunConsole("bench /nonexistent.obj --json '" + dir + "/missing/row.json'");
+  EXPECT_EQ(bench.code, 1);
+  EXPECT_NE(FirstLine(bench.err).find("does not exist"), std::string::npos) << bench.err;
+}
+
+TEST(ConsoleCli, LimitsAreTheCoresLimits) {
+  // rendergirl/limits.h: the largest values pass the option checks, one more is refused before loading.
+  const std::string dir = test::TempDir("cli_limits_" + std::to_string(getpid()));
+  Result deepest = RunConsole("render " + Cornell() + " -o '" + dir + "/deep.png' --width 8 --height 8 --max-depth " +
+                              std::to_string(kMaxDepth));
+  EXPECT_EQ(deepest.code, 0) << deepest.err;
+  for (const std::string& args : {"--max-depth " + std::to_string(kMaxDepth + 1),
+                                  "--spp " + std::to_string(kMaxSamplesPerPixel + 1),
+                                  "--width " + std::to_string(kMaxImageSide + 1) + " --height 1"}) {
+    Result r = RunConsole("render /nonexistent.obj -o '" + dir + "/x.png' " + args);
+    EXPECT_EQ(r.code, 1) << args;
+    EXPECT_EQ(FirstLine(r.err).find("/nonexistent.obj"), std::string::npos) << args << ": " << r.err;
+  }
+  Result help = RunConsole("render --help");
+  EXPECT_NE(help.out.find(fmt::format("(0..{})", kMaxDepth)), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find(fmt::format("(1..{})", kMaxImageSide)), std::string::npos) << help.out;
+}
+
 TEST(ConsoleCli, DevicesListsAtLeastOneDevice) {
   Result r = RunConsole("devices");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -215,10 +314,33 @@ TEST(ConsoleCli, BenchWritesTheContractedJsonFields) {
   std::string json = test::TempDir("cli_bench") + "/bench.json";
   Result r = RunConsole("bench " + Cornell() + " --width 32 --height 32 --repeat 2 --trace-only --json '" + json + "'");
   ASSERT_EQ(r.code, 0) << r.err;
-  std::string text = ReadWholeFile(json);
-  for (const char* key : {"device", "bvh", "width", "height", "spp", "triangles", "build_ms", "bvh_bytes",
-                          "scene_bytes", "kernel_ms_median", "total_ms_median", "primary_rays_per_s"})
-    EXPECT_NE(text.find(std::string("\"") + key + "\":"), std::string::npos) << key << " in " << text;
+  const std::string text = ReadWholeFile(json);
+  const nlohmann::json row = ParseJson(text);
+  ExpectContractedFields(row);
+  EXPECT_EQ(row.value("width", 0), 32);
+  EXPECT_EQ(row.value("triangles", 0), 36);
+  EXPECT_EQ(row.value("trace_only", false), true);
+  EXPECT_EQ(text.find('\n'), text.size() - 1) << "one row, one line: " << text;
+  EXPECT_EQ(text.rfind("{\"device\": \"", 0), 0u) << "the layout scripts match: " << text;
+  EXPECT_NE(text.find(", \"width\": 32, "), std::string::npos) << "the layout scripts match: " << text;
+  EXPECT_EQ(ParseJson(LastLine(r.out)), row) << "stdout and the file hold the same row";
+}
+
+TEST(ConsoleCli, BenchJsonQuotesAPathWithQuotesAndBackslashes) {
+  // A copy of a bundled scene in a folder whose name JSON must escape.
+  const std::string dir = test::TempDir("cli_bench_quote") + "/a \"quoted\" \\ back\\slash";
+  std::filesystem::create_directories(dir);
+  for (const char* file : {"cornell_box.obj", "cornell_box.mtl"})
+    std::filesystem::copy_file(test::BundledScene(std::string("cornell_box/") + file), dir + "/" + file);
+  const std::string scene = dir + "/cornell_box.obj", json = dir + "/row.json";
+  Result r = RunConsole("bench '" + scene + "' --width 16 --height 16 --repeat 1 --json '" + json + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const std::string& text : {ReadWholeFile(json), LastLine(r.out)}) {
+    const nlohmann::json row = ParseJson(text);
+    EXPECT_EQ(row.value("scene", std::string()), scene) << text;
+    ExpectContractedFields(row);
+    EXPECT_TRUE(row.contains("upload_ms_median") && row["upload_ms_median"].is_number()) << text;
+  }
 }
 
 TEST(ConsoleCli, SpatialSplitsRenderTheSameImage) {
@@ -241,9 +363,9 @@ TEST(ConsoleCli, SpatialSplitsRenderTheSameImage) {
   Result bench = RunConsole("bench " + Cornell() + " --width 32 --height 32 --repeat 1 --trace-only --bvh wide " +
                             "--spatial-splits --json '" + json + "'");
   ASSERT_EQ(bench.code, 0) << bench.err;
-  const std::string text = ReadWholeFile(json);
-  EXPECT_NE(text.find("\"spatial_splits\": true"), std::string::npos) << text;
-  EXPECT_NE(text.find("\"references\": "), std::string::npos) << text;
+  const nlohmann::json row = ParseJson(ReadWholeFile(json));
+  EXPECT_EQ(row.value("spatial_splits", false), true) << row.dump();
+  EXPECT_GE(row.value("references", 0), row.value("triangles", 1)) << row.dump();
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <rendergirl/device.h>
 #include <rendergirl/error.h>
 #include <rendergirl/facades.h>
+#include <rendergirl/renderer.h>
 
 #include <atomic>
 #include <chrono>

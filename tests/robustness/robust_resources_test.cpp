@@ -8,6 +8,7 @@
 #include <rendergirl/device.h>
 #include <rendergirl/error.h>
 #include <rendergirl/facades.h>
+#include <rendergirl/renderer.h>
 #include <rendergirl/scene.h>
 #include <rendergirl/snapshot.h>
 

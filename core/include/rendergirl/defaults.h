@@ -9,8 +9,10 @@ namespace rg {
 /// centre of `bounds`, so a white diffuse surface there shows its own albedo.
 float AutoPointIntensity(Vec3 position, const Bounds& bounds);
 
-/// The light used when a scene has none: a point light above and behind the
-/// camera's right shoulder, auto-scaled with AutoPointIntensity.
+/// The light used when a scene has none, auto-scaled with AutoPointIntensity:
+/// for a camera inside `bounds` a point light at the camera (a headlight, so
+/// an interior is lit wherever the camera looks); for one outside, a point
+/// light above and behind the camera's right shoulder.
 Light DefaultLight(const Camera& camera, const Bounds& bounds);
 
 }  // namespace rg

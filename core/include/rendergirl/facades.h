@@ -2,46 +2,47 @@
 #pragma once
 
 #include <rendergirl/obj_loader.h>
-#include <rendergirl/renderer.h>
+#include <rendergirl/render_types.h>
 #include <rendergirl/scene.h>
-#include <rendergirl/snapshot.h>
+#include <rendergirl/session.h>
 
-#include <memory>
 #include <mutex>
 
 namespace rg {
 
-/// Singleton facade over one rg::Scene and its SnapshotBuilder, as the 2016
-/// design has it. Front ends use it; tests use Scene directly.
+/// The process-wide render session behind the two singletons of the 2016
+/// design. Never destroyed: at process exit the ICD loader may already be
+/// gone, so OpenCL objects not released by Shutdown() are left to the OS.
+Session& SharedSession();
+
+/// Singleton facade over the shared session's scene, as the 2016 design has
+/// it. Front ends may use it or a Session of their own; tests use Scene directly.
 class SceneManager {
  public:
   /// The process-wide instance.
   static SceneManager& Get();
-  /// Creates the scene. Idempotent.
+  /// Makes the scene usable. Idempotent.
   void Initialize();
-  /// Drops the scene and cached BVHs. Idempotent.
+  /// Empties the scene and makes it unusable until Initialize(). Idempotent.
   void Shutdown();
   /// True between Initialize() and Shutdown().
   bool IsInitialized() const;
-  /// The scene; throws rg::Error when not initialized.
+  /// The shared session's scene; throws rg::Error when not initialized.
   Scene& GetScene();
-  /// Clears the scene and loads an OBJ into it.
+  /// Replaces the scene with an OBJ file's; a failed load keeps the previous scene.
   ObjLoadReport LoadObj(const std::string& path);
-  /// Builds or reuses the acceleration structures for `mode` (spatial splits:
-  /// SnapshotBuilder::Build).
-  SceneSnapshot Snapshot(BvhMode mode, bool spatialSplits = false);
 
  private:
   SceneManager() = default;
   mutable std::mutex m_mutex;
-  std::unique_ptr<Scene> m_scene;
-  std::unique_ptr<SnapshotBuilder> m_builder;
+  bool m_initialized = false;
 };
 
-/// Singleton facade over one rg::Renderer. Render() may run on a worker thread
-/// while another thread calls Cancel() or reads Progress(); Shutdown() and
-/// Initialize() from another thread cancel that render and wait for it. After
-/// an OpenCL failure (e.g. a lost device) the next Render() reopens the device.
+/// Singleton facade over the shared session's devices and renders. Render()
+/// may run on a worker thread while another thread calls Cancel() or reads
+/// Progress(); Shutdown() and Initialize() from another thread cancel that
+/// render and wait for it. After an OpenCL failure (e.g. a lost device) the
+/// next Render() reopens the device.
 class RenderGirlShared {
  public:
   /// The process-wide instance.
@@ -52,10 +53,10 @@ class RenderGirlShared {
   void Shutdown();
   /// True between Initialize() and Shutdown().
   bool IsInitialized() const;
-  /// The renderer; throws rg::Error when not initialized.
+  /// The session's renderer, for tests and tools; throws rg::Error when not initialized.
   Renderer& GetRenderer();
-  /// Renders SceneManager's scene with its camera (or one framing the scene)
-  /// and its lights (or rg::DefaultLight when it has none).
+  /// Renders SceneManager's scene through the shared session (its camera or
+  /// one framing the scene, its lights or the default light).
   Frame Render(const RenderSettings& settings, const ProgressFn& progress = {});
   /// Asks the render in progress to stop.
   void Cancel();
@@ -65,10 +66,7 @@ class RenderGirlShared {
  private:
   RenderGirlShared() = default;
   mutable std::mutex m_mutex;
-  std::mutex m_renderMutex;  ///< held by Render(); taken before m_mutex, never after
-  std::unique_ptr<Renderer> m_renderer;
-  std::string m_deviceSpec;
-  std::atomic<float> m_progress{0.0f};
+  bool m_initialized = false;
 };
 
 }  // namespace rg

@@ -3,6 +3,7 @@
 
 #include <rendergirl/device.h>
 #include <rendergirl/frame.h>
+#include <rendergirl/render_types.h>
 #include <rendergirl/scene.h>
 #include <rendergirl/settings.h>
 #include <rendergirl/snapshot.h>
@@ -15,49 +16,6 @@
 #include <vector>
 
 namespace rg {
-
-/// Receives the completed fraction (0..1) after each launch, on the render thread.
-using ProgressFn = std::function<void(float fraction)>;
-
-/// One device's share of the last render (see RenderStats::devices).
-struct DeviceRenderStats {
-  std::string name;          ///< DeviceInfo::name of the device
-  uint32_t rows = 0;         ///< image rows it rendered to the end (all their samples)
-  uint64_t samples = 0;      ///< pixel samples it rendered, bands it lost to a failure included
-  uint32_t bands = 0;        ///< bands of rows it took
-  double kernelMs = 0.0;     ///< sum of its profiled kernel times
-  double busyMs = 0.0;       ///< host clock around its bands (launches, waits and read-back)
-  double uploadMs = 0.0;     ///< its scene upload (0 once cached)
-  bool failed = false;       ///< it failed mid-frame; its rows went to the other devices
-};
-
-/// Timing and counts of the last render.
-struct RenderStats {
-  double uploadMs = 0.0;
-  double kernelMs = 0.0;     ///< sum of profiled kernel times
-  double totalMs = 0.0;      ///< host clock around the whole render
-  double launchMs = 0.0;     ///< host clock around the launches (kernels, their waits and the progress calls)
-  double readbackMs = 0.0;   ///< host clock around reading the frame back and dividing by the samples
-  uint64_t primaryRays = 0;  ///< camera rays traced
-  uint64_t shadowRays = 0;     ///< shadow rays traced (only with RenderSettings::countRays)
-  uint64_t secondaryRays = 0;  ///< reflection and refraction rays (only with RenderSettings::countRays)
-  uint32_t launches = 0;
-  /// Per device, in Devices() order (one entry on one device). On several
-  /// devices kernelMs and launches are sums over them, uploadMs the slowest
-  /// device's upload, launchMs the wall time of the shared band phase.
-  std::vector<DeviceRenderStats> devices;
-};
-
-/// How Render() shares a frame among several devices. The default balances by
-/// each device's measured speed; the fixed forms are for tests and experiments.
-/// The image is the same whatever the split.
-struct DeviceSplit {
-  /// Rows of every band each device takes (Devices() order); 0 or absent: sized from its speed.
-  std::vector<uint32_t> bandRows;
-  /// When not empty: device i renders rowShares[i] consecutive rows (they must add up to the
-  /// height), cut into bands of bandRows[i]; a device takes rows of another only when that one fails.
-  std::vector<uint32_t> rowShares;
-};
 
 /// Renders SceneSnapshots through OpenCL on one device or several (Open("all"),
 /// Open("0,2")): each device renders bands of rows with all their samples, so
@@ -127,8 +85,11 @@ class Renderer {
   /// returns per-launch kernel milliseconds.
   std::vector<double> TimeTraceOnly(const SceneSnapshot& snapshot, const Camera& camera,
                                     const RenderSettings& settings, uint32_t repeat);
-  /// Asks a render in progress (on another thread) to stop after the current launch.
+  /// Asks a render in progress (on another thread) to stop after the current
+  /// launch; made while no render runs, it stops the next render at once.
   void Cancel();
+  /// Forgets a Cancel() that no render has consumed yet.
+  void ResetCancel();
   /// Figures of the last Render().
   const RenderStats& LastStats() const;
   /// Runs the layout probe kernel: sizeof of each shared struct on the device,

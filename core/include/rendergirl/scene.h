@@ -73,6 +73,19 @@ struct Instance {
   Mat4 transform;  ///< object to world
 };
 
+/// What a scene's contents are, by category: each field is a process-unique
+/// id renewed whenever that category changes, so equal versions mean equal
+/// contents (the way Cycles' managers tag updates). The render session
+/// rebuilds and uploads only the categories whose version moved.
+struct SceneVersions {
+  uint64_t geometry = 0;   ///< vertices, normals, meshes and their triangles
+  uint64_t instances = 0;  ///< which meshes are placed, and their transforms
+  uint64_t materials = 0;  ///< the material table
+  uint64_t lights = 0;     ///< the light list
+  uint64_t camera = 0;     ///< the camera (0 while the scene has none)
+  uint64_t world = 0;      ///< the world colour
+};
+
 /// Counts of what a scene holds.
 struct SceneStats {
   uint64_t vertices = 0, normals = 0, triangles = 0, meshes = 0, instances = 0, materials = 0, lights = 0;
@@ -106,16 +119,27 @@ class Scene {
   /// Places a mesh in the world; returns the instance index (the object id).
   /// Throws rg::Error when the mesh is unknown or the transform is singular or not finite.
   uint32_t AddInstance(uint32_t mesh, const Mat4& objectToWorld, const std::string& name = {});
-  /// Adds a light.
+  /// Moves an instance (checked as AddInstance checks); a render after it
+  /// rebuilds the top level only.
+  void SetInstanceTransform(uint32_t instance, const Mat4& objectToWorld);
+  /// Replaces a material in place; a render after it uploads the material table only.
+  void SetMaterial(uint32_t index, const Material& material);
+  /// Adds a light. Throws rg::Error naming the value when a field is not
+  /// finite, the intensity is negative or a direction is zero.
   void AddLight(const Light& light);
+  /// Replaces the whole light list (each light checked as AddLight checks).
+  void SetLights(std::span<const Light> lights);
   /// Removes all lights.
   void ClearLights();
   /// Sets the camera (HasCamera() becomes true).
   void SetCamera(const Camera& camera);
+  /// Forgets the camera: renders frame the scene again.
+  void ClearCamera();
   /// True once SetCamera was called.
   bool HasCamera() const { return m_hasCamera; }
-  /// Background and ambient colour (linear RGB).
-  void SetWorldColor(Vec3 color) { m_world = color; }
+  /// Background and ambient colour (linear RGB). Throws rg::Error for a
+  /// component that is negative or not finite.
+  void SetWorldColor(Vec3 color);
 
   const std::vector<Vec3>& Vertices() const { return m_vertices; }        ///< global vertex buffer
   const std::vector<Vec3>& Normals() const { return m_normals; }          ///< global normal buffer
@@ -136,6 +160,12 @@ class Scene {
   /// A process-unique id of this scene's contents, renewed by Clear(); with
   /// Mesh::version it keys cached bottom-level BVHs.
   uint64_t Uid() const { return m_uid; }
+  /// The version of each category of contents (see SceneVersions).
+  const SceneVersions& Versions() const { return m_versions; }
+  /// Meshes added or given new geometry since the scene was constructed
+  /// (AddMesh, SetMeshTriangles, SetVertices; kept across Clear()): what a
+  /// front end exported.
+  uint64_t MeshWrites() const { return m_meshWrites; }
 
  private:
   std::vector<Vec3> m_vertices;
@@ -149,7 +179,14 @@ class Scene {
   bool m_hasCamera = false;
   Vec3 m_world{0.05f, 0.05f, 0.05f};
   uint64_t m_uid = 0;
+  SceneVersions m_versions;
+  uint64_t m_meshWrites = 0;
 };
+
+/// Throws rg::Error naming the reason when `camera` cannot make rays for an
+/// image of that size (position == target, up parallel to the view, fov out
+/// of (0, 180), a lens shift that is not finite).
+void ValidateCamera(const Camera& camera, uint32_t width, uint32_t height);
 
 /// A camera that frames `bounds` from the +Z side, looking at its centre, so
 /// the bounding sphere fits both fields of view.

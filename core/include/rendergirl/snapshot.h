@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 #pragma once
 
+#include <rendergirl/render_types.h>
 #include <rendergirl/scene.h>
 #include <rendergirl/settings.h>
 
@@ -13,25 +14,6 @@
 #include <vector>
 
 namespace rg {
-
-/// Figures of a built acceleration structure.
-struct BvhStats {
-  BvhMode mode = BvhMode::Sah;
-  uint64_t topNodes = 0;
-  uint64_t bottomNodes = 0;
-  uint64_t leaves = 0;           ///< bottom-level leaves (paper mode: top-level leaves)
-  uint32_t maxDepth = 0;         ///< deepest bottom-level leaf (paper: top level)
-  uint64_t triangles = 0;        ///< distinct triangles placed in leaves
-  uint64_t references = 0;       ///< entries of the triangle array (more than triangles with spatial splits)
-  bool spatialSplits = false;    ///< bottom levels built with spatial splits (SBVH)
-  uint64_t skippedDegenerate = 0;  ///< zero-area triangles left out
-  uint64_t skippedNonFinite = 0;   ///< triangles with NaN/inf vertices left out
-  uint64_t skippedOutOfRange = 0;  ///< triangles with a coordinate beyond ±1e18 left out (products would overflow)
-  double topSahCost = 0.0;       ///< SAH cost of the top level
-  double bottomSahCost = 0.0;    ///< triangle-count-weighted SAH cost of the bottom levels
-  double buildMs = 0.0;          ///< time spent building in this call (cached levels cost nothing)
-  uint32_t meshesRebuilt = 0;    ///< bottom levels built in this call (others came from the cache)
-};
 
 /// The scene flattened into the shared device layout: plain arrays the
 /// renderer uploads as they are.
@@ -54,11 +36,24 @@ struct SceneSnapshot {
   Bounds bounds;
   Vec3 world;
   BvhStats stats;
-  /// Unique per SnapshotBuilder::Build (0 for a snapshot made by hand). The
-  /// renderer re-uploads nodes, triangles, faces and normals only when it
-  /// changes, so those arrays must not be edited after Build; materials,
-  /// lights, meshes and instances are compared by content on every render.
-  uint64_t geometryId = 0;
+  /// Content ids of the large arrays the renderer uploads, each renewed when
+  /// SnapshotBuilder::Update remakes them (0 for a snapshot made by hand,
+  /// whose arrays the renderer hashes instead). The renderer uploads a group
+  /// only when its key moved, so these arrays must not be edited in place
+  /// after Update without renewing the id (NewContentId()). The small tables
+  /// (meshes, instances, materials, lights) are compared by content on every
+  /// render and may be edited freely.
+  uint64_t geometryId = 0;  ///< bottomNodes, bottomPairs, bottomQuads, triangles, faces, normals
+  uint64_t topId = 0;       ///< topNodes, topPairs
+
+  /// What SnapshotBuilder::Update last made this snapshot from.
+  struct Source {
+    uint64_t builder = 0;  ///< the builder's state id (0: never updated)
+    uint64_t sceneUid = 0;
+    SceneVersions versions;
+    BvhMode mode = BvhMode::Sah;
+    bool spatialSplits = false;
+  } source;
 
   /// Bytes of geometry and shading data (without BVH nodes).
   uint64_t SceneBytes() const;
@@ -80,7 +75,17 @@ class SnapshotBuilder {
   SnapshotBuilder(const SnapshotBuilder&) = delete;
   SnapshotBuilder& operator=(const SnapshotBuilder&) = delete;
 
-  /// Builds (or reuses) the acceleration structures and gathers every buffer.
+  /// Brings `snapshot` up to date with `scene` for `mode`, remaking only the
+  /// groups whose scene categories changed since the last Update of the same
+  /// snapshot (see SceneVersions): new or edited meshes rebuild their bottom
+  /// levels and the geometry arrays; moved instances rebuild the top level
+  /// only; materials and lights are converted again only when they changed.
+  /// `stats.meshesRebuilt`, `stats.topRebuilt` and `stats.buildMs` count
+  /// this call's work. Lights are left to the caller when `takeLights` is
+  /// false (the session adds its default light).
+  void Update(const Scene& scene, BvhMode mode, bool spatialSplits, SceneSnapshot& snapshot, bool takeLights = true);
+  /// Builds (or reuses) the acceleration structures and gathers every buffer
+  /// into a fresh snapshot (Update of an empty one).
   /// `spatialSplits` builds the bottom levels of the sah, ordered and wide
   /// modes with spatial splits (SBVH): triangles that straddle a split are
   /// referenced on both sides, for fewer steps per ray at the cost of a slower
@@ -92,8 +97,13 @@ class SnapshotBuilder {
 
  private:
   struct CachedMesh;
+  struct LevelState;
   std::map<std::tuple<uint64_t, uint32_t, int>, std::shared_ptr<CachedMesh>> m_cache;
+  std::unique_ptr<LevelState> m_state;  ///< the levels of the last geometry pass, for top-only updates
 };
+
+/// A fresh process-unique content id for SceneSnapshot's group ids.
+uint64_t NewContentId();
 
 /// Converts a material to the device layout (illum decides reflection and refraction).
 RgMaterial ToDeviceMaterial(const Material& m);

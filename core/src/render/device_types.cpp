@@ -94,6 +94,10 @@ RgCamera MakeDeviceCamera(const Camera& c, uint32_t width, uint32_t height) {
   return d;
 }
 
+void ValidateCamera(const Camera& camera, uint32_t width, uint32_t height) {
+  (void)MakeDeviceCamera(camera, width, height);
+}
+
 std::vector<RgRay> PixelCentreRays(const Camera& camera, uint32_t width, uint32_t height) {
   RgCamera cam = MakeDeviceCamera(camera, width, height);
   std::vector<RgRay> rays;
@@ -117,13 +121,26 @@ float AutoPointIntensity(Vec3 position, const Bounds& bounds) {
 }
 
 Light DefaultLight(const Camera& camera, const Bounds& bounds) {
-  Vec3 forward = Normalize(camera.target - camera.position);
-  Vec3 right = Normalize(Cross(forward, camera.up));
-  Vec3 up = Cross(right, forward);
-  float size = bounds.Valid() ? Length(bounds.Extent()) : 1.0f;
   Light light;
   light.type = Light::Type::Point;
-  light.position = camera.position + (right * 0.25f + up * 0.5f) * size;
+  const Vec3 p = camera.position;
+  const bool inside = bounds.Valid() && p.x > bounds.lo.x && p.x < bounds.hi.x && p.y > bounds.lo.y &&
+                      p.y < bounds.hi.y && p.z > bounds.lo.z && p.z < bounds.hi.z;
+  if (inside) {
+    // A camera inside the scene (a room, an atrium) gets a headlight: at the
+    // eye, every point the camera sees has an unoccluded path to the light,
+    // where a light placed by the scene's size would land behind a wall or
+    // above the roof.
+    light.position = p;
+  } else {
+    // From outside, above and behind the camera's right shoulder, so the
+    // light models the shapes it frames.
+    const Vec3 forward = Normalize(camera.target - camera.position);
+    const Vec3 right = Normalize(Cross(forward, camera.up));
+    const Vec3 up = Cross(right, forward);
+    const float size = bounds.Valid() ? Length(bounds.Extent()) : 1.0f;
+    light.position = p + (right * 0.25f + up * 0.5f) * size;
+  }
   light.intensity = AutoPointIntensity(light.position, bounds);
   return light;
 }

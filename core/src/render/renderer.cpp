@@ -53,28 +53,43 @@ uint64_t HashVector(const std::vector<T>& v, uint64_t h) {
   return (h ^ n) * 1099511628211ull;
 }
 
-uint64_t SnapshotKey(const SceneSnapshot& s) {
-  uint64_t h = 1469598103934665603ull ^ static_cast<uint64_t>(s.mode);
-  // Built snapshots name their geometry; hashing tens of megabytes on every
-  // render would cost more than some GPU renders take.
+// Content keys of the snapshot's upload groups. The large arrays are named
+// by the builder's ids (hashing tens of megabytes on every render would cost
+// more than some GPU renders take), or hashed for a snapshot made by hand;
+// the small tables (meshes, instances, materials, lights) are hashed on
+// every render, so an edit made to them in place still reaches the device.
+struct GroupKeys {
+  uint64_t geometry = 0, top = 0, materials = 0, lights = 0;
+};
+
+GroupKeys SnapshotKeys(const SceneSnapshot& s) {
+  constexpr uint64_t kPrime = 1099511628211ull;
+  const uint64_t mode = 1469598103934665603ull ^ static_cast<uint64_t>(s.mode);
+  GroupKeys k;
+  uint64_t g = mode;
   if (s.geometryId != 0) {
-    h = (h ^ s.geometryId) * 1099511628211ull;
+    g = (g ^ s.geometryId) * kPrime;
   } else {
-    h = HashVector(s.topNodes, h);
-    h = HashVector(s.bottomNodes, h);
-    h = HashVector(s.topPairs, h);
-    h = HashVector(s.bottomPairs, h);
-    h = HashVector(s.bottomQuads, h);
-    h = HashVector(s.triangles, h);
-    h = HashVector(s.faces, h);
-    h = HashVector(s.normals, h);
+    g = HashVector(s.bottomNodes, g);
+    g = HashVector(s.bottomPairs, g);
+    g = HashVector(s.bottomQuads, g);
+    g = HashVector(s.triangles, g);
+    g = HashVector(s.faces, g);
+    g = HashVector(s.normals, g);
   }
-  h = HashVector(s.meshes, h);
-  h = HashVector(s.instances, h);
-  h = HashVector(s.materials, h);
-  h = HashVector(s.lights, h);
-  h = HashVector(std::vector<float>{s.world.x, s.world.y, s.world.z}, h);
-  return h;
+  k.geometry = HashVector(s.meshes, g) | 1;
+  uint64_t t = (mode ^ 0x70) * kPrime;
+  if (s.topId != 0) {
+    t = (t ^ s.topId) * kPrime;
+  } else {
+    t = HashVector(s.topNodes, t);
+    t = HashVector(s.topPairs, t);
+  }
+  t = HashVector(std::vector<float>{s.topCond, s.topExtent}, t);
+  k.top = HashVector(s.instances, t) | 1;
+  k.materials = HashVector(s.materials, 16) | 1;
+  k.lights = HashVector(s.lights, 17) | 1;
+  return k;
 }
 
 // Rays of a finished render: primary from the samples each row received (its
@@ -139,8 +154,7 @@ struct DeviceSlot {
     float topCond = 0.0f, topExtent = 0.0f;
     uint32_t mode = RG_BVH_SAH;
     Vec3 world;
-    uint64_t key = 0;
-    uint64_t bytes = 0;
+    GroupKeys keys;  // of what the buffers hold (0: nothing uploaded)
     bool valid = false;
   } scene;
 
@@ -240,40 +254,63 @@ struct DeviceSlot {
     return m;
   }
 
-  // Returns the upload's milliseconds (0 when the scene is already there).
-  double UploadScene(const SceneSnapshot& s, uint64_t frameBytes, uint64_t largestFrameBuffer) {
+  // Uploads the groups of the snapshot whose contents the device does not
+  // hold yet (geometry, top level, materials, lights), adding their bytes to
+  // `sent`. Returns the upload's milliseconds (0 when nothing was sent).
+  double UploadScene(const SceneSnapshot& s, uint64_t frameBytes, uint64_t largestFrameBuffer, UploadBytes& sent) {
     auto start = Clock::now();
-    uint64_t key = SnapshotKey(s);
-    uint64_t bytes = s.SceneBytes() + s.BvhBytes();
+    const GroupKeys keys = SnapshotKeys(s);
+    const uint64_t bytes = s.SceneBytes() + s.BvhBytes();
     CheckFits(bytes, frameBytes, std::max(LargestArray(s), largestFrameBuffer));
-    if (scene.valid && scene.key == key) return 0.0;
-    scene = SceneBuffers{};
-    SceneBuffers b;
-    // Every layout travels in the same kernel arguments as the escape arrays.
-    b.top = s.topPairs.empty() ? Upload(s.topNodes) : Upload(s.topPairs);
-    b.bottom = s.mode == BvhMode::Wide ? Upload(s.bottomQuads)
-                                       : (s.mode == BvhMode::Ordered ? Upload(s.bottomPairs) : Upload(s.bottomNodes));
-    b.tris = Upload(s.triangles);
-    b.meshes = Upload(s.meshes);
-    b.instances = Upload(s.instances);
-    b.faces = Upload(s.faces);
-    b.normals = Upload(s.normals);
-    b.materials = Upload(s.materials);
-    b.lights = Upload(s.lights);
-    b.topCount = s.TopCount();
-    b.lightCount = static_cast<uint32_t>(s.lights.size());
-    b.instanceCount = static_cast<uint32_t>(s.instances.size());
-    b.hasNormals = s.normals.empty() ? 0u : 1u;
-    b.mode = s.KernelMode();
-    b.world = s.world;
-    b.topCond = s.topCond;
-    b.topExtent = s.topExtent;
-    b.key = key;
-    b.bytes = bytes;
-    b.valid = true;
-    scene = std::move(b);
+    if (!scene.valid) scene = SceneBuffers{};
+    // An upload that fails part way leaves the device's copy invalid, and the
+    // next render sends every group again.
+    scene.valid = false;
+    UploadBytes now;
+    auto bytesOf = [](const auto& v) { return static_cast<uint64_t>(v.size() * sizeof(v[0])); };
+    if (scene.keys.geometry != keys.geometry) {
+      // Every layout travels in the same kernel arguments as the escape arrays.
+      scene.bottom = s.mode == BvhMode::Wide
+                         ? Upload(s.bottomQuads)
+                         : (s.mode == BvhMode::Ordered ? Upload(s.bottomPairs) : Upload(s.bottomNodes));
+      scene.tris = Upload(s.triangles);
+      scene.meshes = Upload(s.meshes);
+      scene.faces = Upload(s.faces);
+      scene.normals = Upload(s.normals);
+      now.geometry = bytesOf(s.bottomQuads) + bytesOf(s.bottomPairs) + bytesOf(s.bottomNodes) +
+                     bytesOf(s.triangles) + bytesOf(s.meshes) + bytesOf(s.faces) + bytesOf(s.normals);
+      scene.hasNormals = s.normals.empty() ? 0u : 1u;
+      scene.mode = s.KernelMode();
+      scene.keys.geometry = keys.geometry;
+    }
+    if (scene.keys.top != keys.top) {
+      scene.top = s.topPairs.empty() ? Upload(s.topNodes) : Upload(s.topPairs);
+      scene.instances = Upload(s.instances);
+      now.top = bytesOf(s.topPairs) + bytesOf(s.topNodes) + bytesOf(s.instances);
+      scene.topCount = s.TopCount();
+      scene.instanceCount = static_cast<uint32_t>(s.instances.size());
+      scene.topCond = s.topCond;
+      scene.topExtent = s.topExtent;
+      scene.keys.top = keys.top;
+    }
+    if (scene.keys.materials != keys.materials) {
+      scene.materials = Upload(s.materials);
+      now.materials = bytesOf(s.materials);
+      scene.keys.materials = keys.materials;
+    }
+    if (scene.keys.lights != keys.lights) {
+      scene.lights = Upload(s.lights);
+      now.lights = bytesOf(s.lights);
+      scene.lightCount = static_cast<uint32_t>(s.lights.size());
+      scene.keys.lights = keys.lights;
+    }
+    scene.world = s.world;
+    scene.valid = true;
+    sent += now;
+    if (now.Total() == 0) return 0.0;
     const double ms = MsSince(start);
-    LogInfo("uploaded {} of scene and BVH to {} in {:.1f} ms", MiB(bytes), info.name, ms);
+    LogInfo("uploaded {} to {} in {:.1f} ms (geometry {}, top level {}, materials {}, lights {})", MiB(now.Total()),
+            info.name, ms, MiB(now.geometry), MiB(now.top), MiB(now.materials), MiB(now.lights));
     return ms;
   }
 
@@ -423,9 +460,18 @@ void MakeSubDevice(DeviceSlot& slot, const DeviceChoice& choice) {
   slot.info.computeUnits = units / choice.parts;
 }
 
+// A cancel is consumed by the render it stopped: the flag is cleared when
+// the render ends, not when it begins, so a Cancel() that lands just before
+// a render starts still stops it.
+struct CancelScope {
+  std::atomic<bool>& flag;
+  ~CancelScope() { flag.store(false); }
+};
+
 // What one device's thread did during a render on several devices.
 struct SlotResult {
   DeviceRenderStats stats;
+  UploadBytes uploaded;
   uint64_t counted[3] = {0, 0, 0};
   double readbackMs = 0.0;
   uint32_t launches = 0;
@@ -526,6 +572,8 @@ void Renderer::SetMemoryLimit(uint64_t bytes) {
 
 void Renderer::Cancel() { m_impl->cancel.store(true); }
 
+void Renderer::ResetCancel() { m_impl->cancel.store(false); }
+
 const RenderStats& Renderer::LastStats() const { return m_impl->stats; }
 
 Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
@@ -549,7 +597,7 @@ Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, c
     Impl& impl = *m_impl;
     DeviceSlot& d = impl.First();
     RenderStats& stats = impl.stats;
-    impl.cancel.store(false);
+    const CancelScope cancelScope{impl.cancel};
     auto start = Clock::now();
     stats = RenderStats{};
 
@@ -557,7 +605,7 @@ Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, c
     const size_t pixels = static_cast<size_t>(w) * h;
     const bool wantAov = settings.aovs != kAovNone;
     uint64_t frameBytes = pixels * 16 + (wantAov ? pixels * (4 + 16 + 4 + 4) : 0);
-    stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16);
+    stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16, stats.uploaded);
     DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
 
     cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
@@ -712,7 +760,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
   ValidateSettings(settings);
   RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
   Impl& impl = *m_impl;
-  impl.cancel.store(false);
+  const CancelScope cancelScope{impl.cancel};
   auto start = Clock::now();
   impl.stats = RenderStats{};
 
@@ -771,7 +819,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
     cl::SetThreadTag(static_cast<int>(active[q]));
     std::optional<Band> band;
     try {
-      res.stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16);
+      res.stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16, res.uploaded);
       DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
       cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
       d.Fill(accum.Get(), pixels * 16);
@@ -918,6 +966,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
     stats.kernelMs += res.stats.kernelMs;
     stats.launches += res.launches;
     stats.uploadMs = std::max(stats.uploadMs, res.stats.uploadMs);
+    stats.uploaded += res.uploaded;
     stats.readbackMs += res.readbackMs;
     for (int k = 0; k < 3; ++k) counted[k] += res.counted[k];
     if (res.error) {
@@ -962,7 +1011,8 @@ void Renderer::TraceOnFirst(const SceneSnapshot& snapshot, std::span<const RgRay
   DeviceSlot& d = m_impl->First();
   hits.resize(rays.size());
   if (rays.empty()) return;
-  d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit));
+  UploadBytes sent;
+  d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit), sent);
   DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
   // A CPU device traces the caller's rays into the hits in place; copying
   // both took about a seventh of the time of a Sponza Trace on PoCL.
@@ -1000,7 +1050,8 @@ std::vector<double> Renderer::TimeTraceOnly(const SceneSnapshot& snapshot, const
     RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
     DeviceSlot& d = m_impl->First();
     const size_t pixels = static_cast<size_t>(settings.width) * settings.height;
-    d.UploadScene(snapshot, pixels * sizeof(RgHit), pixels * sizeof(RgHit));
+    UploadBytes sent;
+    d.UploadScene(snapshot, pixels * sizeof(RgHit), pixels * sizeof(RgHit), sent);
     DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
     cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * sizeof(RgHit));
     RgRenderParams p = d.BaseParams(cam, settings);

@@ -70,14 +70,36 @@ uint32_t SceneSnapshot::KernelMode() const {
   return RG_BVH_SAH;
 }
 
+uint64_t NewContentId() {
+  static std::atomic<uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
+
+// The bottom levels the last geometry pass gathered, kept so that a pass over
+// the top level alone (moved instances) finds them again.
+struct SnapshotBuilder::LevelState {
+  uint64_t id = NewContentId();
+  std::vector<std::shared_ptr<CachedMesh>> levels;  // per scene mesh; null for merged ones
+  std::shared_ptr<CachedMesh> merged;              // the merged level, or null
+  std::vector<uint32_t> mergedInstances;
+};
+
 SnapshotBuilder::SnapshotBuilder() = default;
 SnapshotBuilder::~SnapshotBuilder() = default;
 
 void SnapshotBuilder::ClearCache() {
   m_cache.clear();
+  m_state.reset();
 }
 
 SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spatialSplits) {
+  SceneSnapshot snap;
+  Update(scene, mode, spatialSplits, snap);
+  return snap;
+}
+
+void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplits, SceneSnapshot& snap,
+                             bool takeLights) {
   // Only building counts: gathering the arrays is the same work for cached levels.
   using Clock = std::chrono::steady_clock;
   Clock::duration building{};
@@ -85,11 +107,6 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   // Levels of scenes since cleared or replaced can never be asked for again
   // (Clear() renews the uid), so they would only hold memory.
   std::erase_if(m_cache, [&](const auto& entry) { return std::get<0>(entry.first) != scene.Uid(); });
-
-  SceneSnapshot snap;
-  snap.mode = mode;
-  BvhStats& stats = snap.stats;
-  stats.mode = mode;
 
   const std::vector<Mesh>& meshes = scene.Meshes();
   const std::vector<Instance>& instances = scene.Instances();
@@ -99,25 +116,15 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   const bool ordered = mode == BvhMode::Ordered || mode == BvhMode::Wide;
   const BvhMode levelMode = ordered ? BvhMode::Sah : mode;
   const bool spatial = spatialSplits && levelMode == BvhMode::Sah;
-  stats.spatialSplits = spatial;
-  const bvh::BlasSplit split = spatial ? bvh::BlasSplit::SahSpatial : bvh::BlasSplit::Sah;
-  // Cache keys: the mode, and levels with spatial splits apart from those without.
-  const auto levelKey = [&](BvhMode m) { return static_cast<int>(m) + (spatial ? 16 : 0); };
   for (size_t i = 0; i < instances.size(); ++i)
     if (instances[i].mesh >= meshes.size())
       throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
                               instances[i].name, instances[i].mesh, meshes.size()));
-  // The snapshot's bounds; spatial splits also weigh overlap against the
-  // scene's size (bvh::BuildBottomLevel).
-  snap.bounds = scene.WorldBounds();
-  const float sceneArea = spatial ? 0.5f * snap.bounds.Area() : 0.0f;  // half area, as the builder weighs it
 
   // Ordered mode: untransformed instances of meshes drawn once (the objects of
   // an OBJ file) share one bottom level, so rays are not sorted through a top
   // level of overlapping object boxes. Each triangle keeps its own instance.
   std::vector<uint32_t> merged;
-  std::vector<char> meshMerged(meshes.size(), 0);
-  const bvh::BottomLevel* mergedLevel = nullptr;
   if (ordered) {
     std::vector<uint32_t> uses(meshes.size(), 0);
     for (const Instance& inst : instances) ++uses[inst.mesh];
@@ -125,13 +132,44 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
       if (instances[i].transform.IsIdentity() && uses[instances[i].mesh] == 1) merged.push_back(i);
     if (merged.size() < 2) merged.clear();
   }
+
+  // What changed since this snapshot was last brought up to date. Moving an
+  // instance into or out of the merged level changes the geometry arrays.
+  const SceneSnapshot::Source& was = snap.source;
+  const SceneVersions& now = scene.Versions();
+  const bool sameSource = m_state && was.builder == m_state->id && was.sceneUid == scene.Uid() && was.mode == mode &&
+                          was.spatialSplits == spatial;
+  const bool geometryChanged =
+      !sameSource || was.versions.geometry != now.geometry || m_state->mergedInstances != merged;
+  const bool topChanged = geometryChanged || was.versions.instances != now.instances;
+  const bool materialsChanged = !sameSource || was.versions.materials != now.materials;
+  const bool lightsChanged = takeLights && (!sameSource || was.versions.lights != now.lights);
+
+  snap.mode = mode;
+  BvhStats& stats = snap.stats;
+  stats.mode = mode;
+  stats.spatialSplits = spatial;
+  stats.meshesRebuilt = 0;
+  stats.topRebuilt = 0;
+  stats.buildMs = 0.0;
+
+  if (geometryChanged) {
+  // The snapshot's bounds; spatial splits also weigh overlap against the
+  // scene's size (bvh::BuildBottomLevel).
+  snap.bounds = scene.WorldBounds();
+  const float sceneArea = spatial ? 0.5f * snap.bounds.Area() : 0.0f;  // half area, as the builder weighs it
+  const bvh::BlasSplit split = spatial ? bvh::BlasSplit::SahSpatial : bvh::BlasSplit::Sah;
+  // Cache keys: the mode, and levels with spatial splits apart from those without.
+  const auto levelKey = [&](BvhMode m) { return static_cast<int>(m) + (spatial ? 16 : 0); };
+  auto state = std::make_unique<LevelState>();
+  state->mergedInstances = merged;
+  std::vector<char> meshMerged(meshes.size(), 0);
   for (uint32_t i : merged) meshMerged[instances[i].mesh] = 1;
-  std::vector<const bvh::BottomLevel*> levels;
-  levels.reserve(meshes.size());
+  state->levels.reserve(meshes.size());
   for (uint32_t m = 0; m < meshes.size(); ++m) {
     const Mesh& mesh = meshes[m];
     if (meshMerged[m]) {  // reached only through the merged level
-      levels.push_back(nullptr);
+      state->levels.push_back(nullptr);
       continue;
     }
     std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, levelKey(levelMode)}];
@@ -147,7 +185,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
       ++stats.meshesRebuilt;
       building += Clock::now() - start;
     }
-    levels.push_back(&cached->level);
+    state->levels.push_back(cached);
   }
 
   if (!merged.empty()) {
@@ -183,20 +221,29 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
       ++stats.meshesRebuilt;
       building += Clock::now() - start;
     }
-    mergedLevel = &cached->level;
+    state->merged = cached;
   }
 
   // The levels the snapshot holds: every mesh's (an empty range for merged
   // ones, so mesh indices stay those of the scene), then the merged one.
   std::vector<const bvh::BottomLevel*> used;
-  for (uint32_t m = 0; m < levels.size(); ++m) used.push_back(meshMerged[m] ? nullptr : levels[m]);
-  if (mergedLevel) used.push_back(mergedLevel);
+  for (const auto& level : state->levels) used.push_back(level ? &level->level : nullptr);
+  if (state->merged) used.push_back(&state->merged->level);
   uint64_t references = 0, distinctTriangles = 0;
   for (const bvh::BottomLevel* level : used)
     if (level) {
       references += level->triangles.size();
       distinctTriangles += level->keptTriangles;
     }
+  snap.bottomNodes.clear();
+  snap.bottomPairs.clear();
+  snap.bottomQuads.clear();
+  snap.triangles.clear();
+  snap.meshes.clear();
+  stats.leaves = 0;
+  stats.maxDepth = 0;
+  stats.skippedDegenerate = stats.skippedNonFinite = stats.skippedOutOfRange = 0;
+  stats.bottomSahCost = 0.0;
   snap.meshes.reserve(used.size());
   snap.triangles.reserve(references);
   for (const bvh::BottomLevel* level : used) {
@@ -231,9 +278,37 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
       stats.bottomSahCost +=
           level->sahCost * static_cast<double>(level->triangles.size()) / static_cast<double>(references);
   }
+  stats.bottomNodes = mode == BvhMode::Wide ? snap.bottomQuads.size()
+                                             : (ordered ? snap.bottomPairs.size() : snap.bottomNodes.size());
+  stats.triangles = distinctTriangles;
+  stats.references = snap.triangles.size();
 
-  std::vector<Bounds> instanceBounds(instances.size() + (mergedLevel ? 1 : 0));
+  const std::vector<Triangle>& sceneTriangles = scene.Triangles();
+  snap.faces.resize(sceneTriangles.size());
+  for (size_t i = 0; i < sceneTriangles.size(); ++i) {
+    const Triangle& t = sceneTriangles[i];
+    snap.faces[i] = RgFace{t.n[0], t.n[1], t.n[2], t.material};
+  }
+  const std::vector<Vec3>& normals = scene.Normals();
+  snap.normals.resize(normals.size() * 4);
+  for (size_t i = 0; i < normals.size(); ++i) {
+    snap.normals[4 * i + 0] = normals[i].x;
+    snap.normals[4 * i + 1] = normals[i].y;
+    snap.normals[4 * i + 2] = normals[i].z;
+    snap.normals[4 * i + 3] = 0.0f;
+  }
+  snap.geometryId = NewContentId();
+  m_state = std::move(state);
+  }
+
+  if (topChanged) {
+  const LevelState& state = *m_state;
+  if (!geometryChanged) snap.bounds = scene.WorldBounds();
+  std::vector<Bounds> instanceBounds(instances.size() + (state.merged ? 1 : 0));
   bool transformed = false;
+  snap.instances.clear();
+  snap.topCond = 0.0f;
+  snap.topExtent = 0.0f;
   snap.instances.reserve(instanceBounds.size());
   for (size_t i = 0; i < instances.size(); ++i) {
     const Instance& inst = instances[i];
@@ -259,10 +334,11 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
     }
     snap.instances.push_back(rgInst);
     // Merged instances are reached through the merged one; they stay for shading.
-    const bvh::BottomLevel* level = levels[inst.mesh];
-    if (level && !level->triangles.empty()) instanceBounds[i] = TransformBounds(level->bounds, inst.transform);
+    const CachedMesh* level = state.levels[inst.mesh].get();
+    if (level && !level->level.triangles.empty())
+      instanceBounds[i] = TransformBounds(level->level.bounds, inst.transform);
   }
-  if (mergedLevel) {
+  if (state.merged) {
     RgInstance group{};
     const Mat4 identity;
     std::copy(identity.m.begin(), identity.m.begin() + 12, group.w2o);
@@ -270,7 +346,7 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
     group.mesh = static_cast<rg_uint>(meshes.size());
     group.flags = RG_INSTANCE_IDENTITY | RG_INSTANCE_MERGED;
     snap.instances.push_back(group);
-    if (!mergedLevel->triangles.empty()) instanceBounds.back() = mergedLevel->bounds;
+    if (!state.merged->level.triangles.empty()) instanceBounds.back() = state.merged->level.bounds;
   }
   if (transformed)  // the top level's boxes: rg_top_pad bounds |t dir| by them
     for (const Bounds& b : instanceBounds)
@@ -280,44 +356,38 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   const auto topStart = Clock::now();
   bvh::TopLevel top =
       mode == BvhMode::Paper ? bvh::BuildTopLevelPaper(instanceBounds) : bvh::BuildTopLevelSah(instanceBounds);
+  snap.topPairs.clear();
+  snap.topNodes.clear();
   if (ordered) snap.topPairs = bvh::ToPairs(top.nodes, true);
   building += Clock::now() - topStart;
-  stats.buildMs = std::chrono::duration<double, std::milli>(building).count();
   if (!ordered) snap.topNodes = std::move(top.nodes);
-
+  stats.topRebuilt = 1;
   stats.topNodes = ordered ? snap.topPairs.size() : snap.topNodes.size();
-  stats.bottomNodes = mode == BvhMode::Wide ? snap.bottomQuads.size()
-                                             : (ordered ? snap.bottomPairs.size() : snap.bottomNodes.size());
-  stats.triangles = distinctTriangles;
-  stats.references = snap.triangles.size();
   stats.topSahCost = top.sahCost;
   if (mode == BvhMode::Paper) {
     stats.leaves = top.leaves;
     stats.maxDepth = top.maxDepth;
   }
+  snap.topId = NewContentId();
+  }
+  stats.buildMs = std::chrono::duration<double, std::milli>(building).count();
 
-  const std::vector<Triangle>& sceneTriangles = scene.Triangles();
-  snap.faces.resize(sceneTriangles.size());
-  for (size_t i = 0; i < sceneTriangles.size(); ++i) {
-    const Triangle& t = sceneTriangles[i];
-    snap.faces[i] = RgFace{t.n[0], t.n[1], t.n[2], t.material};
+  if (materialsChanged) {
+    snap.materials.clear();
+    snap.materials.reserve(scene.Materials().size());
+    for (const Material& material : scene.Materials()) snap.materials.push_back(ToDeviceMaterial(material));
   }
-  const std::vector<Vec3>& normals = scene.Normals();
-  snap.normals.resize(normals.size() * 4);
-  for (size_t i = 0; i < normals.size(); ++i) {
-    snap.normals[4 * i + 0] = normals[i].x;
-    snap.normals[4 * i + 1] = normals[i].y;
-    snap.normals[4 * i + 2] = normals[i].z;
-    snap.normals[4 * i + 3] = 0.0f;
+  if (lightsChanged) {
+    snap.lights.clear();
+    snap.lights.reserve(scene.Lights().size());
+    for (const Light& light : scene.Lights()) snap.lights.push_back(ToDeviceLight(light));
   }
-  snap.materials.reserve(scene.Materials().size());
-  for (const Material& material : scene.Materials()) snap.materials.push_back(ToDeviceMaterial(material));
-  snap.lights.reserve(scene.Lights().size());
-  for (const Light& light : scene.Lights()) snap.lights.push_back(ToDeviceLight(light));
   snap.world = scene.WorldColor();
-  static std::atomic<uint64_t> nextGeometryId{1};
-  snap.geometryId = nextGeometryId.fetch_add(1);
+  stats.bvhBytes = snap.BvhBytes();
+  stats.sceneBytes = snap.SceneBytes();
+  snap.source = SceneSnapshot::Source{m_state->id, scene.Uid(), now, mode, spatial};
 
+  if (!geometryChanged && !topChanged) return;
   LogInfo("{} BVH: {} meshes ({} rebuilt), {} instances, {} triangles, {} top and {} bottom nodes, {:.2f} ms",
           BvhModeName(mode), meshes.size(), stats.meshesRebuilt, instances.size(), stats.triangles, stats.topNodes,
           stats.bottomNodes, stats.buildMs);
@@ -327,7 +397,6 @@ SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spat
   if (stats.meshesRebuilt > 0 && stats.skippedOutOfRange > 0)
     LogWarning("skipped {} triangles with a coordinate beyond ±{:g} (the intersection tests would overflow)",
                stats.skippedOutOfRange, static_cast<double>(bvh::kMaxCoordinate));
-  return snap;
 }
 
 }  // namespace rg

@@ -46,31 +46,72 @@ void ValidateTriangles(const std::string& meshName, std::span<const Triangle> tr
   }
 }
 
+void CheckTransform(const std::string& name, const Mat4& objectToWorld) {
+  if (!objectToWorld.IsFinite())
+    throw Error(fmt::format("instance '{}': the transform has a non-finite element", name));
+  if (objectToWorld(3, 0) != 0.0f || objectToWorld(3, 1) != 0.0f || objectToWorld(3, 2) != 0.0f ||
+      objectToWorld(3, 3) != 1.0f)
+    throw Error(fmt::format("instance '{}': the transform is not affine (last row {} {} {} {}, expected 0 0 0 1)", name,
+                            objectToWorld(3, 0), objectToWorld(3, 1), objectToWorld(3, 2), objectToWorld(3, 3)));
+  Mat4 inverse;
+  if (!objectToWorld.InverseAffine(inverse))
+    throw Error(fmt::format("instance '{}': the transform is singular (it flattens the mesh)", name));
+}
+
+void CheckVec3(Vec3 v, const char* what) {
+  if (!IsFinite(v)) throw Error(fmt::format("{} ({}, {}, {}) is not finite", what, v.x, v.y, v.z));
+}
+
+void CheckColor(Vec3 c, const char* what) {
+  CheckVec3(c, what);
+  if (c.x < 0.0f || c.y < 0.0f || c.z < 0.0f)
+    throw Error(fmt::format("{} ({}, {}, {}) has a negative component", what, c.x, c.y, c.z));
+}
+
+void CheckLight(const Light& l) {
+  CheckVec3(l.position, "light position");
+  CheckVec3(l.direction, "light direction");
+  CheckColor(l.color, "light colour");
+  if (!std::isfinite(l.intensity) || l.intensity < 0.0f)
+    throw Error(fmt::format("light intensity {} must be a finite number of at least 0", l.intensity));
+  if (l.type != Light::Type::Point && Length(l.direction) == 0.0f) throw Error("light direction is zero");
+  if (l.type == Light::Type::Spot &&
+      !(l.innerConeDeg >= 0.0f && l.outerConeDeg > 0.0f && l.outerConeDeg <= 90.0f && l.innerConeDeg <= l.outerConeDeg))
+    throw Error(fmt::format("spot cone angles {} and {} degrees are out of range (0 <= inner <= outer <= 90)",
+                            l.innerConeDeg, l.outerConeDeg));
+}
+
 }  // namespace
 
 Scene::Scene() : m_uid(NextId()) {
   m_materials.push_back(Material{});
+  m_versions = SceneVersions{NextId(), NextId(), NextId(), NextId(), 0, NextId()};
 }
 
 void Scene::Clear() {
+  const uint64_t meshWrites = m_meshWrites;
   *this = Scene();
+  m_meshWrites = meshWrites;
 }
 
 uint32_t Scene::AddVertices(std::span<const Vec3> positions) {
   uint32_t first = CheckedCount(m_vertices.size(), positions.size(), "vertices");
   m_vertices.insert(m_vertices.end(), positions.begin(), positions.end());
+  m_versions.geometry = NextId();
   return first;
 }
 
 uint32_t Scene::AddNormals(std::span<const Vec3> normals) {
   uint32_t first = CheckedCount(m_normals.size(), normals.size(), "normals");
   m_normals.insert(m_normals.end(), normals.begin(), normals.end());
+  m_versions.geometry = NextId();
   return first;
 }
 
 uint32_t Scene::AddMaterial(const Material& material) {
   uint32_t index = CheckedCount(m_materials.size(), 1, "materials");
   m_materials.push_back(material);
+  m_versions.materials = NextId();
   return index;
 }
 
@@ -84,6 +125,8 @@ uint32_t Scene::AddMesh(const std::string& name, std::span<const Triangle> trian
   uint32_t index = CheckedCount(m_meshes.size(), 1, "meshes");
   m_triangles.insert(m_triangles.end(), triangles.begin(), triangles.end());
   m_meshes.push_back(std::move(mesh));
+  m_versions.geometry = NextId();
+  ++m_meshWrites;
   return index;
 }
 
@@ -97,6 +140,8 @@ void Scene::SetMeshTriangles(uint32_t mesh, std::span<const Triangle> triangles)
   ValidateTriangles(m.name, triangles, m_vertices.size(), m_normals.size(), m_materials.size());
   std::copy(triangles.begin(), triangles.end(), m_triangles.begin() + m.firstTriangle);
   m.version = NextId();
+  m_versions.geometry = NextId();
+  ++m_meshWrites;
 }
 
 void Scene::SetVertices(uint32_t first, std::span<const Vec3> positions) {
@@ -105,12 +150,14 @@ void Scene::SetVertices(uint32_t first, std::span<const Vec3> positions) {
                             static_cast<uint64_t>(first) + positions.size(), m_vertices.size()));
   if (positions.empty()) return;
   std::copy(positions.begin(), positions.end(), m_vertices.begin() + first);
+  m_versions.geometry = NextId();
   const uint64_t end = static_cast<uint64_t>(first) + positions.size();
   for (Mesh& mesh : m_meshes) {
     for (uint32_t i = 0; i < mesh.triangleCount; ++i) {
       const Triangle& t = m_triangles[mesh.firstTriangle + i];
       if ((t.v[0] >= first && t.v[0] < end) || (t.v[1] >= first && t.v[1] < end) || (t.v[2] >= first && t.v[2] < end)) {
         mesh.version = NextId();
+        ++m_meshWrites;
         break;
       }
     }
@@ -120,31 +167,65 @@ void Scene::SetVertices(uint32_t first, std::span<const Vec3> positions) {
 uint32_t Scene::AddInstance(uint32_t mesh, const Mat4& objectToWorld, const std::string& name) {
   if (mesh >= m_meshes.size())
     throw Error(fmt::format("instance '{}': unknown mesh {} (the scene has {} meshes)", name, mesh, m_meshes.size()));
-  if (!objectToWorld.IsFinite())
-    throw Error(fmt::format("instance '{}': the transform has a non-finite element", name));
-  if (objectToWorld(3, 0) != 0.0f || objectToWorld(3, 1) != 0.0f || objectToWorld(3, 2) != 0.0f ||
-      objectToWorld(3, 3) != 1.0f)
-    throw Error(fmt::format("instance '{}': the transform is not affine (last row {} {} {} {}, expected 0 0 0 1)", name,
-                            objectToWorld(3, 0), objectToWorld(3, 1), objectToWorld(3, 2), objectToWorld(3, 3)));
-  Mat4 inverse;
-  if (!objectToWorld.InverseAffine(inverse))
-    throw Error(fmt::format("instance '{}': the transform is singular (it flattens the mesh)", name));
+  CheckTransform(name, objectToWorld);
   uint32_t index = CheckedCount(m_instances.size(), 1, "instances");
   m_instances.push_back(Instance{name, mesh, objectToWorld});
+  m_versions.instances = NextId();
   return index;
 }
 
+void Scene::SetInstanceTransform(uint32_t instance, const Mat4& objectToWorld) {
+  if (instance >= m_instances.size())
+    throw Error(fmt::format("unknown instance {} (the scene has {} instances)", instance, m_instances.size()));
+  Instance& inst = m_instances[instance];
+  CheckTransform(inst.name, objectToWorld);
+  if (inst.transform.m == objectToWorld.m) return;
+  inst.transform = objectToWorld;
+  m_versions.instances = NextId();
+}
+
+void Scene::SetMaterial(uint32_t index, const Material& material) {
+  if (index >= m_materials.size())
+    throw Error(fmt::format("unknown material {} (the scene has {} materials)", index, m_materials.size()));
+  m_materials[index] = material;
+  m_versions.materials = NextId();
+}
+
 void Scene::AddLight(const Light& light) {
+  CheckLight(light);
   m_lights.push_back(light);
+  m_versions.lights = NextId();
+}
+
+void Scene::SetLights(std::span<const Light> lights) {
+  for (const Light& l : lights) CheckLight(l);
+  m_lights.assign(lights.begin(), lights.end());
+  m_versions.lights = NextId();
 }
 
 void Scene::ClearLights() {
+  if (m_lights.empty()) return;
   m_lights.clear();
+  m_versions.lights = NextId();
 }
 
 void Scene::SetCamera(const Camera& camera) {
   m_camera = camera;
   m_hasCamera = true;
+  m_versions.camera = NextId();
+}
+
+void Scene::ClearCamera() {
+  m_camera = Camera{};
+  m_hasCamera = false;
+  m_versions.camera = 0;
+}
+
+void Scene::SetWorldColor(Vec3 color) {
+  CheckColor(color, "world colour");
+  if (color == m_world) return;
+  m_world = color;
+  m_versions.world = NextId();
 }
 
 Bounds Scene::MeshBounds(uint32_t mesh) const {

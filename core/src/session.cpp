@@ -1,0 +1,281 @@
+// SPDX-License-Identifier: LGPL-3.0-or-later
+#include <rendergirl/defaults.h>
+#include <rendergirl/error.h>
+#include <rendergirl/log.h>
+#include <rendergirl/renderer.h>
+#include <rendergirl/session.h>
+#include <rendergirl/snapshot.h>
+
+#include <fmt/format.h>
+
+#include <atomic>
+#include <mutex>
+#include <thread>
+
+namespace rg {
+
+struct Session::Impl {
+  // Held by every method but Cancel() and Progress(), renders included.
+  mutable std::mutex mutex;
+  // The thread inside Render(), so a call from its progress callback is
+  // refused instead of waiting for itself.
+  std::atomic<std::thread::id> renderThread{};
+  std::atomic<bool> rendering{false};
+  std::atomic<float> progress{0.0f};
+
+  std::unique_ptr<Scene> scene = std::make_unique<Scene>();
+  SnapshotBuilder builder;
+  SceneSnapshot snapshot;
+  Renderer renderer;
+  std::string spec;
+  bool opened = false;  // Open() succeeded since the last Shutdown()
+  RenderStats lastStats;
+  SessionCounters counters;
+  uint64_t meshWritesBefore = 0;  // MeshWrites of scenes this session replaced
+
+  void CheckNotInRender(const char* what) const {
+    if (renderThread.load() == std::this_thread::get_id())
+      throw Error(fmt::format("Session::{} cannot be called from a render's progress callback", what));
+  }
+
+  // Cancels a render running on another thread, so a caller about to take the
+  // lock does not wait for all of it.
+  void CancelRunning() {
+    if (rendering.load()) renderer.Cancel();
+  }
+
+  void ReplaceScene(std::unique_ptr<Scene> fresh) {
+    meshWritesBefore += scene->MeshWrites();
+    scene = std::move(fresh);
+  }
+
+  Camera Frame(float fovYDeg, float aspect) const { return FrameBounds(scene->WorldBounds(), fovYDeg, aspect); }
+
+  Camera RenderCamera(const RenderSettings& settings) const {
+    if (scene->HasCamera()) return scene->GetCamera();
+    return Frame(45.0f, static_cast<float>(settings.width) / static_cast<float>(settings.height));
+  }
+
+  // Brings the snapshot up to date: geometry, top level and materials from
+  // the scene's versions, lights from the scene or the default light.
+  void Update(const RenderSettings& settings, const Camera& camera) {
+    builder.Update(*scene, settings.bvh, settings.spatialSplits, snapshot, false);
+    std::vector<RgLight> now;
+    if (scene->Lights().empty()) {
+      now.push_back(ToDeviceLight(DefaultLight(camera, snapshot.bounds)));
+    } else {
+      now.reserve(scene->Lights().size());
+      for (const Light& l : scene->Lights()) now.push_back(ToDeviceLight(l));
+    }
+    // The renderer compares the table by content, so an unchanged default
+    // light is not sent again.
+    snapshot.lights = std::move(now);
+    counters.bottomBuilds += snapshot.stats.meshesRebuilt;
+    counters.topBuilds += snapshot.stats.topRebuilt;
+  }
+
+  void EnsureOpen() {
+    // The renderer releases the device when OpenCL fails mid-render (a lost
+    // device); the next render opens it again.
+    if (!opened) throw Error("no device is open (call Open() first)");
+    if (!renderer.IsOpen()) renderer.Open(spec);
+  }
+};
+
+Session::Session() : m_impl(std::make_unique<Impl>()) {}
+
+Session::~Session() {
+  m_impl->CancelRunning();
+  std::lock_guard lock(m_impl->mutex);
+  m_impl->renderer.Shutdown();
+}
+
+void Session::Open(const std::string& spec) {
+  Impl& s = *m_impl;
+  s.CheckNotInRender("Open");
+  {
+    std::lock_guard lock(s.mutex);
+    if (s.opened && s.renderer.IsOpen() && s.spec == spec) return;
+  }
+  s.CancelRunning();
+  std::lock_guard lock(s.mutex);
+  s.renderer.ResetCancel();
+  if (s.opened && s.renderer.IsOpen() && s.spec == spec) return;
+  s.opened = false;
+  s.renderer.Open(spec);
+  s.spec = spec;
+  s.opened = true;
+}
+
+bool Session::IsOpen() const {
+  std::lock_guard lock(m_impl->mutex);
+  return m_impl->opened && m_impl->renderer.IsOpen();
+}
+
+std::vector<DeviceInfo> Session::Devices() const {
+  std::lock_guard lock(m_impl->mutex);
+  return m_impl->renderer.Devices();
+}
+
+std::string Session::DeviceLabel() const {
+  const std::vector<DeviceInfo> devices = Devices();
+  if (devices.size() == 1) return devices[0].name;
+  std::string names;
+  for (const auto& d : devices) names += (names.empty() ? "" : " + ") + d.name;
+  return fmt::format("{} devices ({})", devices.size(), names);
+}
+
+bool Session::KernelsFromCache() const {
+  std::lock_guard lock(m_impl->mutex);
+  return m_impl->renderer.KernelsFromCache();
+}
+
+void Session::SetMemoryLimit(uint64_t bytes) {
+  m_impl->CheckNotInRender("SetMemoryLimit");
+  std::lock_guard lock(m_impl->mutex);
+  m_impl->renderer.SetMemoryLimit(bytes);
+}
+
+void Session::SetDeviceSplit(DeviceSplit split) {
+  m_impl->CheckNotInRender("SetDeviceSplit");
+  std::lock_guard lock(m_impl->mutex);
+  m_impl->renderer.SetDeviceSplit(std::move(split));
+}
+
+void Session::Shutdown() {
+  Impl& s = *m_impl;
+  s.CheckNotInRender("Shutdown");
+  s.CancelRunning();
+  std::lock_guard lock(s.mutex);
+  s.renderer.ResetCancel();
+  s.renderer.Shutdown();
+  s.opened = false;
+  s.spec.clear();
+}
+
+const Scene& Session::GetScene() const {
+  std::lock_guard lock(m_impl->mutex);
+  return *m_impl->scene;
+}
+
+Scene& Session::EditScene() {
+  m_impl->CheckNotInRender("EditScene");
+  std::lock_guard lock(m_impl->mutex);
+  return *m_impl->scene;
+}
+
+ObjLoadReport Session::LoadObj(const std::string& path) {
+  Impl& s = *m_impl;
+  s.CheckNotInRender("LoadObj");
+  // Loaded outside the lock into a fresh scene, so a failed load leaves the
+  // previous one intact and a render in progress is not held up by the parse.
+  auto fresh = std::make_unique<Scene>();
+  ObjLoadReport report = rg::LoadObj(path, *fresh);
+  s.CancelRunning();
+  std::lock_guard lock(s.mutex);
+  s.renderer.ResetCancel();
+  s.ReplaceScene(std::move(fresh));
+  return report;
+}
+
+void Session::ClearScene() {
+  m_impl->CheckNotInRender("ClearScene");
+  std::lock_guard lock(m_impl->mutex);
+  m_impl->ReplaceScene(std::make_unique<Scene>());
+}
+
+Camera Session::FrameScene(float fovYDeg, float aspect) const {
+  std::lock_guard lock(m_impl->mutex);
+  return m_impl->Frame(fovYDeg, aspect);
+}
+
+Camera Session::RenderCamera(const RenderSettings& settings) const {
+  std::lock_guard lock(m_impl->mutex);
+  return m_impl->RenderCamera(settings);
+}
+
+std::vector<Light> Session::RenderLights(const Camera& camera) const {
+  std::lock_guard lock(m_impl->mutex);
+  const Scene& scene = *m_impl->scene;
+  if (!scene.Lights().empty()) return scene.Lights();
+  return {DefaultLight(camera, scene.WorldBounds())};
+}
+
+BvhStats Session::Prepare(const RenderSettings& settings) {
+  Impl& s = *m_impl;
+  s.CheckNotInRender("Prepare");
+  std::lock_guard lock(s.mutex);
+  ValidateSettings(settings);
+  s.Update(settings, s.RenderCamera(settings));
+  return s.snapshot.stats;
+}
+
+Frame Session::Render(const RenderSettings& settings, const ProgressFn& progress) {
+  Frame frame;
+  Render(settings, frame, progress);
+  return frame;
+}
+
+void Session::Render(const RenderSettings& settings, Frame& frame, const ProgressFn& progress) {
+  Impl& s = *m_impl;
+  s.CheckNotInRender("Render");
+  std::lock_guard lock(s.mutex);
+  ValidateSettings(settings);
+  const Camera camera = s.RenderCamera(settings);
+  ValidateCamera(camera, settings.width, settings.height);
+  s.EnsureOpen();
+  s.Update(settings, camera);
+  s.progress.store(0.0f);
+  s.renderThread.store(std::this_thread::get_id());
+  s.rendering.store(true);
+  struct Leave {
+    Impl& s;
+    ~Leave() {
+      s.rendering.store(false);
+      s.renderThread.store(std::thread::id{});
+    }
+  } leave{s};
+  s.renderer.Render(s.snapshot, camera, settings, frame, [&](float f) {
+    s.progress.store(f);
+    if (progress) progress(f);
+  });
+  s.lastStats = s.renderer.LastStats();
+  ++s.counters.renders;
+  s.counters.uploaded += s.lastStats.uploaded;
+}
+
+std::vector<double> Session::TimeTraceOnly(const RenderSettings& settings, uint32_t repeat) {
+  Impl& s = *m_impl;
+  s.CheckNotInRender("TimeTraceOnly");
+  std::lock_guard lock(s.mutex);
+  ValidateSettings(settings);
+  const Camera camera = s.RenderCamera(settings);
+  s.EnsureOpen();
+  s.Update(settings, camera);
+  return s.renderer.TimeTraceOnly(s.snapshot, camera, settings, repeat);
+}
+
+void Session::Cancel() { m_impl->renderer.Cancel(); }
+
+float Session::Progress() const { return m_impl->progress.load(); }
+
+RenderStats Session::LastStats() const {
+  std::lock_guard lock(m_impl->mutex);
+  return m_impl->lastStats;
+}
+
+BvhStats Session::LastBvhStats() const {
+  std::lock_guard lock(m_impl->mutex);
+  return m_impl->snapshot.stats;
+}
+
+SessionCounters Session::Counters() const {
+  std::lock_guard lock(m_impl->mutex);
+  SessionCounters c = m_impl->counters;
+  c.meshesExported = m_impl->meshWritesBefore + m_impl->scene->MeshWrites();
+  return c;
+}
+
+Renderer& Session::GetRenderer() { return m_impl->renderer; }
+
+}  // namespace rg
