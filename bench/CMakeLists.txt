@@ -11,14 +11,16 @@ get_filename_component(RG_BENCH_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
 
 add_executable(rg_bench
   rg_bench.cpp bench_common.cpp procedural.cpp
-  accuracy.cpp embree_compare.cpp paper.cpp scale.cpp rmse.cpp
+  accuracy.cpp embree_compare.cpp paper.cpp scale.cpp rmse.cpp time.cpp
+  # The console's --light syntax, so `rg_bench time` takes the lights `rendergirl bench` does.
+  ${RG_BENCH_ROOT}/interfaces/console/options.cpp
   # The Embree reference and the hit comparison of the tests, so both judge hits alike.
   ${RG_BENCH_ROOT}/tests/support/embree_scene.cpp ${RG_BENCH_ROOT}/tests/support/embree_reference.cpp)
 # The shared kernel headers (camera rays, surface, robust offsets) run on the
 # host here exactly as in the kernels; the top level's -ffp-contract=off makes
 # them round alike.
 target_include_directories(rg_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${RG_BENCH_ROOT}/kernels ${RG_BENCH_ROOT}/tests
-  ${RG_BENCH_ROOT}/core/src ${RG_BENCH_ROOT}/interfaces/cli)
+  ${RG_BENCH_ROOT}/core/src ${RG_BENCH_ROOT}/interfaces/cli ${RG_BENCH_ROOT}/interfaces/console)
 target_compile_definitions(rg_bench PRIVATE RG_SOURCE_DIR="${RG_BENCH_ROOT}")
 target_link_libraries(rg_bench PRIVATE rendergirl_core embree CLI11::CLI11 fmt::fmt)
 
@@ -40,6 +42,7 @@ if(TARGET rendergirl AND Python3_Interpreter_FOUND)
   rg_bench_test(HarnessSmoke smoke)
   rg_bench_test(RmseOfIdenticalRendersIsZero rmse)
   rg_bench_test(AccuracyCornellBoxNoFalseMisses accuracy)
+  rg_bench_test(TimeUnderKernelOverrides time)
 endif()
 if(Python3_Interpreter_FOUND)
   # plot.py: medians over repeated runs, and a chart per experiment and device

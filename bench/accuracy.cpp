@@ -92,16 +92,6 @@ void RunAccuracy(const CommonOptions& common, const SceneOptions& o) {
   row.Set("reference", fmt::format("embree {} robust, build quality high", RTC_VERSION_STRING));
   SetHitFields(row, cmp);
   SetShadowFields(row, oursShadow, embreeShadow);
-  // Traversal work per ray, when the kernels count it (RG_COUNT_STEPS; else 0).
-  auto perRay = [](const std::vector<RgHit>& hits, uint32_t RgHit::*field) {
-    double sum = 0.0;
-    for (const RgHit& h : hits) sum += h.*field;
-    return hits.empty() ? 0.0 : sum / static_cast<double>(hits.size());
-  };
-  row.Set("nodes_per_primary_ray", perRay(ours, &RgHit::pad0));
-  row.Set("triangles_per_primary_ray", perRay(ours, &RgHit::pad1));
-  row.Set("nodes_per_shadow_ray", perRay(oursShadow, &RgHit::pad0));
-  row.Set("triangles_per_shadow_ray", perRay(oursShadow, &RgHit::pad1));
   sink.Emit(row);
 }
 

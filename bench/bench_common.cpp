@@ -12,6 +12,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "render/program_options.h"
 #include "shared/rg_render.h"
 
 namespace rg::bench {
@@ -261,7 +262,20 @@ Row BaseRow(std::string_view experiment, const std::string& device, const std::s
   row.Set("experiment", experiment);
   row.Set("device", device);
   row.Set("scene", scene);
+  if (const std::string o = DescribeKernelOverrides(); !o.empty()) row.Set("kernel_overrides", o);
   return row;
+}
+
+std::string DescribeKernelOverrides() {
+  const KernelOverrides o = GetKernelOverrides();
+  std::string text;
+  auto add = [&text](const std::string& part) { text += (text.empty() ? "" : " ") + part; };
+  if (o.perMode) add(fmt::format("--kernel-per-mode={}", *o.perMode ? 1 : 0));
+  if (o.nvRegisterCap) add(fmt::format("--nv-maxrregcount={}", *o.nvRegisterCap));
+  if (o.vectorLoads) add(fmt::format("--vector-loads={}", *o.vectorLoads ? 1 : 0));
+  if (o.cpuTuning) add(fmt::format("--cpu-tuning={}", *o.cpuTuning ? 1 : 0));
+  if (!o.extraOptions.empty()) add(fmt::format("--kernel-options='{}'", o.extraOptions));
+  return text;
 }
 
 uint64_t ParseCount(std::string_view what, const std::string& text) {

@@ -176,8 +176,14 @@ class OpenRenderer {
   Renderer m_renderer;
 };
 
-/// A row with the fields every row starts with: experiment, device, scene.
+/// A row with the fields every row starts with: experiment, device, scene,
+/// and kernel_overrides when rg_bench was given any (DescribeKernelOverrides).
 Row BaseRow(std::string_view experiment, const std::string& device, const std::string& scene);
+
+/// This process's kernel overrides (render/program_options.h) as the rg_bench
+/// options that set them, e.g. "--kernel-per-mode=0 --nv-maxrregcount=64";
+/// "" when none is set.
+std::string DescribeKernelOverrides();
 
 /// Parses a positive whole count, written plainly or as 1e6; throws rg::Error
 /// naming `what` and the value otherwise.

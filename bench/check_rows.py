@@ -74,6 +74,11 @@ SCHEMAS = {
     "scale": {"experiment": "str", "device": "str", "scene": "str", "width": "int>0", "height": "int>0",
               "target_triangles": "int>0", "triangles": "int>0", **timing("build_ms"), "nodes": "int>0",
               "bytes_per_triangle": "num>0", "scene_bytes": "int>0", "bvh_bytes": "int>0"},
+    "time": {"experiment": "str", "device": "str", "platform": "str", "scene": "str", "bvh": "bvh",
+             "spatial_splits": "bool", "width": "int>0", "height": "int>0", "spp": "int>0", "max_depth": "int>=0",
+             "trace_only": "bool", "repeat": "int>0", "triangles": "int>0", **CAMERA, **timing("kernel_ms"),
+             **timing("total_ms"), "primary_rays": "int>0", "shadow_rays": "int>=0", "secondary_rays": "int>=0",
+             "primary_rays_per_s": "num>0", "rays_per_s": "num>0"},
     "rmse": {"experiment": "str", "device": "null", "scene": "null", "a": "str", "b": "str", "width": "int>0",
              "height": "int>0", "rmse_linear": "num>=0", "rmse_srgb": "num>=0", "max_abs_diff_linear": "num>=0"},
     "spp": {"experiment": "str", "scene_name": "str", "run_index": "int>=0", "run_count": "int>0", **BENCH,
@@ -152,6 +157,9 @@ def check_row(i, row, problems):
         reason = check_value(kind, row[key])
         if reason:
             problems.append(f"{where}: '{key}' {reason}")
+    # rg_bench's kernel overrides, where a row ran under any, say which.
+    if "kernel_overrides" in row and check_value("str", row["kernel_overrides"]):
+        problems.append(f"{where}: 'kernel_overrides' must name the overrides")
     # Any number in any row, required or not, must be finite (JSON from our
     # tools never holds NaN; Python's json reads it, so check).
     for key, v in row.items():

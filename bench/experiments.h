@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "bench_common.h"
 
@@ -67,6 +68,19 @@ struct ScaleOptions {
 
 /// `scale`: build and trace of procedural meshes of growing triangle counts.
 void RunScale(const CommonOptions& common, const ScaleOptions& options);
+
+/// Options of `time`.
+struct TimeOptions {
+  SceneOptions scene;
+  bool traceOnly = false;           ///< closest-hit primary rays alone, no shading
+  uint32_t spp = 1;                 ///< samples per pixel of a shaded render
+  uint32_t maxDepth = 4;            ///< reflection/refraction depth of a shaded render
+  std::vector<std::string> lights;  ///< --light specs as `rendergirl` takes them (none: rg::DefaultLight)
+};
+
+/// `time`: one warm-up, then timed trace-only or shaded renders, as
+/// `rendergirl bench` times them, under this process's kernel overrides.
+void RunTime(const CommonOptions& common, const TimeOptions& options);
 
 /// `rmse`: colour difference of two EXR files of the same size.
 void RunRmse(const CommonOptions& common, const std::string& a, const std::string& b);

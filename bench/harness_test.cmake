@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: LGPL-3.0-or-later
-# Driver of the bench.* ctests: cmake -DCASE=smoke|rmse|accuracy -DPYTHON=...
+# Driver of the bench.* ctests: cmake -DCASE=smoke|rmse|accuracy|time -DPYTHON=...
 # -DRENDERGIRL=... -DRG_BENCH=... -DSOURCE_DIR=... -DWORK_DIR=... -P harness_test.cmake
 # The device is $ENV{RG_TEST_DEVICE} when set (as for the device tests), else cpu.
 if(DEFINED ENV{RG_TEST_DEVICE} AND NOT "$ENV{RG_TEST_DEVICE}" STREQUAL "")
@@ -34,6 +34,23 @@ elseif(CASE STREQUAL "accuracy")
   run(${RG_BENCH} accuracy ${CORNELL} --width 32 --height 32 --device ${DEVICE} --out ${WORK_DIR}/accuracy.jsonl)
   run(${PYTHON} ${CHECK} ${WORK_DIR}/accuracy.jsonl --experiment accuracy --expect-rows 1
       --expect false_misses=0)
+elseif(CASE STREQUAL "time")
+  # `rg_bench time` under kernel overrides (the harness's own, never the
+  # library's environment): trace-only with three of them, then shaded with none.
+  run(${RG_BENCH} --kernel-per-mode 1 --vector-loads 0 --cpu-tuning 0 time ${CORNELL} --width 32 --height 24
+      --trace-only --repeat 2 --device ${DEVICE} --out ${WORK_DIR}/time_overrides.jsonl)
+  run(${PYTHON} ${CHECK} ${WORK_DIR}/time_overrides.jsonl --experiment time --expect-rows 1 --expect trace_only=true
+      --expect "kernel_overrides=--kernel-per-mode=1 --vector-loads=0 --cpu-tuning=0")
+  run(${RG_BENCH} time ${CORNELL} --width 32 --height 24 --spp 2 --light point:0,1,0 --repeat 2 --device ${DEVICE}
+      --out ${WORK_DIR}/time.jsonl)
+  run(${PYTHON} ${CHECK} ${WORK_DIR}/time.jsonl --experiment time --expect-rows 1 --expect trace_only=false
+      --expect spp=2)
+  # A register cap that is not one is refused with its name and value.
+  execute_process(COMMAND ${RG_BENCH} --nv-maxrregcount 300 time ${CORNELL} --width 8 --height 8 --device ${DEVICE}
+                  RESULT_VARIABLE code ERROR_VARIABLE err OUTPUT_QUIET)
+  if(code EQUAL 0 OR NOT err MATCHES "--nv-maxrregcount=300 is not a register count")
+    message(FATAL_ERROR "--nv-maxrregcount 300: exit ${code}, stderr: ${err}")
+  endif()
 else()
   message(FATAL_ERROR "unknown CASE '${CASE}'")
 endif()

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli_common.h"
+#include "render/program_options.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -37,6 +38,38 @@ void AddScene(CLI::App* cmd, SceneOptions& s) {
   cmd->add_option("--fov", s.camera.fovYDeg, "vertical field of view in degrees")->capture_default_str();
 }
 
+// Options of the kernel build that the library's front ends never vary: the
+// harness sets them for its own process (render/program_options.h), so a
+// measurement can compare them against the shipped rules.
+struct OverrideOptions {
+  std::string perMode, nvRegisterCap, vectorLoads, cpuTuning, extraOptions;
+};
+
+void AddOverrides(CLI::App& app, OverrideOptions& o) {
+  const auto onOff = CLI::IsMember({"0", "1"});
+  app.add_option("--kernel-per-mode", o.perMode, "1/0: a program per BVH mode on any device (shipped: GPUs)")
+      ->check(onOff);
+  app.add_option("--nv-maxrregcount", o.nvRegisterCap,
+                 "NVIDIA register cap for every mode, 0 none (shipped: 72, wide 88)");
+  app.add_option("--vector-loads", o.vectorLoads, "1/0: nodes and triangles in 16-byte loads (shipped: 1)")
+      ->check(onOff);
+  app.add_option("--cpu-tuning", o.cpuTuning, "1/0: RG_FAST_MINMAX and RG_FORCE_INLINE on CPUs (shipped: 1)")
+      ->check(onOff);
+  app.add_option("--kernel-options", o.extraOptions,
+                 "appended to the kernels' build options (e.g. the -D switches of a kernel tree of another "
+                 "commit, read through RENDERGIRL_KERNEL_DIR)");
+}
+
+void ApplyOverrides(const OverrideOptions& o) {
+  rg::KernelOverrides k;
+  if (!o.perMode.empty()) k.perMode = o.perMode == "1";
+  if (!o.nvRegisterCap.empty()) k.nvRegisterCap = rg::ParseRegisterCap("--nv-maxrregcount", o.nvRegisterCap);
+  if (!o.vectorLoads.empty()) k.vectorLoads = o.vectorLoads == "1";
+  if (!o.cpuTuning.empty()) k.cpuTuning = o.cpuTuning == "1";
+  k.extraOptions = o.extraOptions;
+  rg::SetKernelOverrides(k);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -44,6 +77,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   CommonOptions common;
+  OverrideOptions overrides;
+  AddOverrides(app, overrides);
   SceneOptions accuracyOptions;
   CLI::App* accuracy =
       app.add_subcommand("accuracy", "primary and shadow hits of our kernels against Embree (robust), ray by ray");
@@ -89,6 +124,17 @@ int main(int argc, char** argv) {
   scale->add_option("--bvh", scaleOptions.bvh, "modes, comma-separated")->capture_default_str();
   AddCommon(scale, common);
 
+  TimeOptions timeOptions;
+  CLI::App* time = app.add_subcommand(
+      "time", "trace-only or shaded renders timed as `rendergirl bench` times them, under the kernel overrides");
+  AddScene(time, timeOptions.scene);
+  AddCommon(time, common);
+  time->add_flag("--trace-only", timeOptions.traceOnly, "time closest-hit primary rays alone, no shading");
+  time->add_option("--spp", timeOptions.spp, "samples per pixel of a shaded render")->capture_default_str();
+  time->add_option("--max-depth", timeOptions.maxDepth, "reflection/refraction depth")->capture_default_str();
+  time->add_option("--light", timeOptions.lights, "a light as `rendergirl` takes it; repeatable (default: one near "
+                                                  "the camera)");
+
   std::string rmseA, rmseB;
   CLI::App* rmse = app.add_subcommand("rmse", "RMSE of two EXR images of the same size (linear and sRGB)");
   rmse->add_option("a", rmseA, "EXR file")->required();
@@ -99,6 +145,7 @@ int main(int argc, char** argv) {
   rg::cli::LogToStderr();
   try {
     if (common.repeat == 0) throw rg::Error("--repeat must be at least 1");
+    ApplyOverrides(overrides);
     if (*accuracy)
       RunAccuracy(common, accuracyOptions);
     else if (*embree)
@@ -107,6 +154,8 @@ int main(int argc, char** argv) {
       RunPaper(common, paperOptions);
     else if (*scale)
       RunScale(common, scaleOptions);
+    else if (*time)
+      RunTime(common, timeOptions);
     else if (*rmse)
       RunRmse(common, rmseA, rmseB);
   } catch (const std::exception& e) {

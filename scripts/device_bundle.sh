@@ -41,7 +41,9 @@ if [ -n "${TINYBVH_GIT:-}" ]; then
   rm -rf "$peer_build"
 fi
 # A/B runs: the kernels of an earlier commit named by RG_AB_REF, timed through
-# RENDERGIRL_KERNEL_DIR beside the embedded ones in the same call.
+# RENDERGIRL_KERNEL_DIR beside the embedded ones in the same call (sections ab
+# and price of device_gpu_run.sh; price needs a commit whose kernels still have
+# the RG_PRICE_* switches, 0d30580 or earlier: docs/KERNELS.md).
 if [ -n "${RG_AB_REF:-}" ]; then
   mkdir -p "$out/ab"
   git -C "$root" archive --format=tar "$RG_AB_REF" kernels | tar -x -C "$out/ab"

@@ -25,6 +25,10 @@ done
 export LD_LIBRARY_PATH="$d/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 export RG_TEST_SOURCE_DIR="$root" RENDERGIRL_CACHE_DIR="$root/.rgcache" RG_TEST_CONSOLE="$d/bin/rendergirl"
 rg="$d/bin/rendergirl"
+# The harness: kernel build choices that the library's front ends never vary
+# (--nv-maxrregcount, --kernel-per-mode, --vector-loads, --kernel-options) go
+# before its subcommand; `rg_bench time` times as `rendergirl bench` does.
+rgb="$d/bin/rg_bench"
 { echo "bundle built from $(cat "$d/REV" 2>/dev/null || echo 'an unknown commit (no .device/REV)')"
   nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.max.sm --format=csv; "$rg" devices; } 2>&1 | tee "$out/devices.txt"
 
@@ -33,17 +37,14 @@ tag_row() {  # FIELD VALUE
   python3 -c "import json,sys; r=json.loads(sys.stdin.read()); r[sys.argv[1]]=json.loads(sys.argv[2]); print(json.dumps(r))" "$1" "$2"
 }
 
-# One `rendergirl bench ARGS... --device gpu` row, built with NVIDIA's register
+# One `rg_bench time ARGS... --device gpu` row, built with NVIDIA's register
 # cap REGS (0: none; default: the library's choice per mode, program_options.h),
 # tagged maxrregcount and appended to FILE (stderr to FILE's .err).
 bench_capped() {  # REGS FILE ARGS...
-  local regs=$1 file=$2
+  local regs=$1 file=$2 cap=()
   shift 2
-  if [ "$regs" = default ]; then
-    env -u RENDERGIRL_NV_MAXRREGCOUNT "$rg" bench "$@" --device gpu 2>>"${file%.jsonl}.err"
-  else
-    RENDERGIRL_NV_MAXRREGCOUNT=$regs "$rg" bench "$@" --device gpu 2>>"${file%.jsonl}.err"
-  fi | tag_row maxrregcount "\"$regs\"" >>"$file"
+  [ "$regs" = default ] || cap=(--nv-maxrregcount "$regs")
+  "$rgb" "${cap[@]}" time "$@" --device gpu 2>>"${file%.jsonl}.err" | tag_row maxrregcount "\"$regs\"" >>"$file"
 }
 
 # Medians of FILE's rows over each group sharing the KEY fields, one line a group.
@@ -119,15 +120,16 @@ if [[ "$what" == *ab* ]] && [ -d "$d/ab/kernels" ]; then
     for variant in head ref fields; do
       for cfg in "ordered 1920 1080 $cam" "sah 1920 1080 $cam" "ordered 3840 2160 $cam" "ordered 1600 1280 $tcam"; do
         set -- $cfg; bvh=$1 w=$2 h=$3; shift 3
-        unset RENDERGIRL_KERNEL_DIR RENDERGIRL_VECTOR_LOADS
+        unset RENDERGIRL_KERNEL_DIR
+        knobs=()
         [ $variant = ref ] && export RENDERGIRL_KERNEL_DIR="$d/ab/kernels"
-        [ $variant = fields ] && export RENDERGIRL_VECTOR_LOADS=0
-        "$rg" bench "$sponza" "$@" --width $w --height $h --bvh $bvh --device gpu --repeat 7 --trace-only 2>>"$out/ab.err" |
-          tag_row variant "\"$variant\"" >>"$ab"
+        [ $variant = fields ] && knobs=(--vector-loads 0)
+        "$rgb" "${knobs[@]}" time "$sponza" "$@" --width $w --height $h --bvh $bvh --device gpu --repeat 7 --trace-only \
+          2>>"$out/ab.err" | tag_row variant "\"$variant\"" >>"$ab"
       done
     done
   done
-  unset RENDERGIRL_KERNEL_DIR RENDERGIRL_VECTOR_LOADS
+  unset RENDERGIRL_KERNEL_DIR
   python3 - "$ab" "$(cat "$d/ab/REF")" <<'PY'
 import json, sys, statistics
 rows = [json.loads(l) for l in open(sys.argv[1])]
@@ -184,7 +186,7 @@ fi
 if [[ "$what" == *occupancy* ]]; then
   # Uncapped, rg_trace_camera uses about 88 registers (ptxas -v on the cached PTX), rg_render_pass 128:
   # a third and a quarter of an SM's threads resident. Capping raises occupancy and may spill:
-  # trace-only and shaded under each cap (RENDERGIRL_NV_MAXRREGCOUNT; 0: none, the default).
+  # trace-only and shaded under each cap (rg_bench --nv-maxrregcount; 0: none).
   sponza="$shared/crytek_sponza/sponza.obj"
   cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
   occ="$out/occupancy.jsonl"; : >"$occ"
@@ -223,20 +225,11 @@ if [[ "+$what+" == *+wide+* ]]; then
   tcam="--camera-pos -152.4,215,25.4 --camera-target -69.8,171.2,-10.2 --fov 43.6"
   for bvh in ordered wide; do  # tinybvh's view (see peer)
     for regs in 0 72; do
-      RENDERGIRL_NV_MAXRREGCOUNT=$regs "$rg" bench "$sponza" $tcam --width 1600 --height 1280 --bvh $bvh --device gpu \
+      "$rgb" --nv-maxrregcount $regs time "$sponza" $tcam --width 1600 --height 1280 --bvh $bvh --device gpu \
         --repeat 9 --trace-only 2>/dev/null | tee -a "$out/wide_peer_view.jsonl" |
         python3 -c "import json,sys; r=json.loads(sys.stdin.read()); print('peer view', r['bvh'], 'cap $regs', round(r['primary_rays_per_s']/1e6, 1), 'MRays/s')"
     done
   done
-  for bvh in ordered wide; do
-    RENDERGIRL_KERNEL_DEFINES=-DRG_COUNT_STEPS "$d/bin/rg_bench" accuracy "$sponza" $cam --width 480 --height 270 \
-      --bvh $bvh --device gpu >>"$out/wide_steps.jsonl" 2>>"$out/wide.err"
-  done
-  python3 -c "
-import json
-for l in open('$out/wide_steps.jsonl'):
-    r = json.loads(l); print('steps', r['bvh'], {k: v for k, v in r.items() if k.endswith('_per_primary_ray') or k.endswith('_per_shadow_ray') or k in ('false_misses', 'id_disagreements')})
-"
 fi
 
 if [[ "$what" == *defaults* ]]; then
@@ -313,31 +306,36 @@ if [[ "$what" == *lowcaps* ]]; then
   summarize lowcaps "$lc" bvh trace_only width height maxrregcount
 fi
 
-if [[ "$what" == *price* ]]; then
-  # What each guarantee of the triangle test costs (RG_PRICE_* in
-  # kernels/shared/rg_intersect.h): the double fallback, the clamp to the
-  # triangle's box, the order of ties, the ordered walk's stacked entry
-  # distances (a speed choice), and all four; default caps, interleaved.
+if [[ "$what" == *price* ]] && [ -d "$d/ab/kernels" ]; then
+  # What each guarantee of the triangle test costs: the double fallback, the
+  # clamp to the triangle's box, the order of ties, the ordered walk's stacked
+  # entry distances (a speed choice), and all four. The shipped kernels have no
+  # switches for them; the RG_PRICE_* ones live in the kernels of 0d30580 and
+  # earlier, bundled as .device/ab (RG_AB_REF, device_bundle.sh) and read
+  # through RENDERGIRL_KERNEL_DIR, the switches passed with --kernel-options.
+  # Default caps, interleaved rounds; the embedded kernels are timed beside them.
   sponza="$shared/crytek_sponza/sponza.obj"
   cam="--camera-pos -120,20,0 --camera-target 100,30,0 --fov 60"
   tcam="--camera-pos -152.4,215,25.4 --camera-target -69.8,171.2,-10.2 --fov 43.6"
   pr="$out/price.jsonl"; : >"$pr"
   for round in $(seq "${RG_PRICE_ROUNDS:-2}"); do
-    for variant in none NO_FP64 NO_CLAMP NO_TIES NO_STACK_T all; do
+    for variant in embedded none NO_FP64 NO_CLAMP NO_TIES NO_STACK_T all; do
       defs=""
       case $variant in
-        none) ;;
+        embedded | none) ;;
         all) defs="-DRG_PRICE_NO_FP64 -DRG_PRICE_NO_CLAMP -DRG_PRICE_NO_TIES -DRG_PRICE_NO_STACK_T" ;;
         *) defs="-DRG_PRICE_$variant" ;;
       esac
       for cfg in "ordered 1920 1080 $cam" "ordered 3840 2160 $cam" "ordered 1600 1280 $tcam" "wide 1920 1080 $cam"; do
         set -- $cfg; bvh=$1 w=$2 h=$3; shift 3
-        RENDERGIRL_KERNEL_DEFINES="$defs" "$rg" bench "$sponza" "$@" --width $w --height $h --bvh $bvh --device gpu \
+        if [ $variant = embedded ]; then unset RENDERGIRL_KERNEL_DIR; else export RENDERGIRL_KERNEL_DIR="$d/ab/kernels"; fi
+        "$rgb" --kernel-options "$defs" time "$sponza" "$@" --width $w --height $h --bvh $bvh --device gpu \
           --repeat 7 --trace-only 2>>"$out/price.err" | tag_row price "\"$variant\"" >>"$pr"
       done
     done
   done
-  summarize price "$pr" bvh width height price
+  unset RENDERGIRL_KERNEL_DIR
+  summarize "price (kernels of $(cat "$d/ab/REF"))" "$pr" bvh width height price
 fi
 
 if [[ "$what" == *widecaps* ]]; then
@@ -384,7 +382,7 @@ if [[ "$what" == *permode* ]]; then
         for cfg in "ordered --trace-only" "wide --trace-only" "sah --trace-only" "ordered --light sun:-0.3,-1,-0.2" \
                    "wide --light sun:-0.3,-1,-0.2"; do
           set -- $size $cfg; w=$1 h=$2 bvh=$3; shift 3
-          RENDERGIRL_KERNEL_PER_MODE=$per "$rg" bench "$sponza" $cam --width $w --height $h --bvh $bvh --device gpu \
+          "$rgb" --kernel-per-mode $per time "$sponza" $cam --width $w --height $h --bvh $bvh --device gpu \
             --repeat 7 "$@" 2>>"$out/permode.err" |
             tag_row kernel_per_mode "$per" >>"$pm"
         done
@@ -413,18 +411,6 @@ if [[ "$what" == *scale* ]]; then
     --out "$out/scale_gpu.jsonl" >"$out/scale_gpu.log" 2>&1
   echo "scale: rc=$?"; tail -3 "$out/scale_gpu.log"
   free -g | head -2
-fi
-
-if [[ "$what" == *steps* ]]; then
-  # Traversal work per ray on this device (kernels built with RG_COUNT_STEPS): must equal PoCL's counts.
-  RENDERGIRL_KERNEL_DEFINES=-DRG_COUNT_STEPS "$d/bin/rg_bench" accuracy "$shared/crytek_sponza/sponza.obj" \
-    --camera-pos -120,20,0 --camera-target 100,30,0 --fov 60 --width 480 --height 270 --bvh ordered --device gpu \
-    >"$out/steps.jsonl" 2>"$out/steps.err"
-  python3 -c "
-import json
-for l in open('$out/steps.jsonl'):
-    r = json.loads(l); print('steps', {k: v for k, v in r.items() if k.endswith('_per_primary_ray') or k.endswith('_per_shadow_ray') or k == 'false_misses'})
-"
 fi
 
 if [[ "$what" == *ptx* ]]; then

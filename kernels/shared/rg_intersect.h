@@ -6,12 +6,7 @@
  * edges and vertices never fall through.
  * Box: slab test with the far distance enlarged by 1 + 2 * gamma(3) (Ize 2013),
  * so the box test never rejects what the triangle test would accept.
- * RG_PRICE_* switches (benchmarks only, through RENDERGIRL_KERNEL_DEFINES; the
- * library never sets them) each drop one guarantee to measure what it costs:
- * NO_FP64 the double recomputation here, NO_CLAMP and NO_TIES the clamp to the
- * triangle's box and the order of ties in rg_test_triangles (rg_traverse.h),
- * and NO_STACK_T (no guarantee, a speed choice) the ordered walk's entry
- * distances on its stack. */
+ * What each guarantee costs in speed is in docs/KERNELS.md. */
 #ifndef RG_INTERSECT_H
 #define RG_INTERSECT_H
 
@@ -114,7 +109,7 @@ RG_HOT int rg_intersect_triangle(const RgRayPre* r, rg_float3 a, rg_float3 b, rg
   float U = cx * by - cy * bx;
   float V = ax * cy - ay * cx;
   float W = bx * ay - by * ax;
-#if RG_HAS_DOUBLE && !defined(RG_PRICE_NO_FP64)
+#if RG_HAS_DOUBLE
   if (U == 0.0f || V == 0.0f || W == 0.0f) {
     U = (float)((double)cx * (double)by - (double)cy * (double)bx);
     V = (float)((double)ax * (double)cy - (double)ay * (double)cx);

@@ -14,15 +14,6 @@
 
 #include "rg_intersect.h"
 
-/* Built with RG_COUNT_STEPS (RENDERGIRL_KERNEL_DEFINES=-DRG_COUNT_STEPS, for
- * benchmarks), a hit's pad0 counts the nodes fetched and pad1 the triangles
- * tested for its ray; otherwise they stay 0 and cost nothing. */
-#ifdef RG_COUNT_STEPS
-#define RG_STEP(counter) ((counter)++)
-#else
-#define RG_STEP(counter) ((void)0)
-#endif
-
 typedef struct RgSceneView {
   RG_GLOBAL const RgBvhNode* top; /* paper, sah */
   RG_GLOBAL const RgBvhNode* bottom;
@@ -200,35 +191,24 @@ RG_HOT int rg_test_triangles_inline(const RgSceneView* s, const RgRayPre* r, rg_
                                     rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
   for (rg_uint i = first; i < first + count; ++i) {
     RgTriView tri = rg_load_triangle(s->tris + i);
-    RG_STEP(hit->pad1);
     rg_uint instance = merged ? tri.instance : group_instance;
     float t, u, v;
     /* Once a hit exists, accept t equal to it, so ties can be ordered below. */
-#ifdef RG_PRICE_NO_TIES
-    float limit = hit->t;
-#else
     float limit = hit->triangle == RG_INVALID_ID ? hit->t : hit->t * RG_SLAB_SCALE;
-#endif
     if (!rg_intersect_triangle(r, tri.a, tri.b, tri.c, tmin, limit, &t, &u, &v)) continue;
     /* Far from the origin a sliver's t rounds by far more than its box's slab
      * distances do (2e-5 of t at 7e5 from the origin, once). Culling compares
      * box entries with the best t, so a t before the ray enters the triangle's
      * own box would make the answer depend on the order of the walk: clamp t to
      * that entry, which no box containing the triangle is entered after. */
-#ifndef RG_PRICE_NO_CLAMP
     float t_box;
     if (!rg_intersect_box_enter(r, rg_min3(rg_min3(tri.a, tri.b), tri.c), rg_max3(rg_max3(tri.a, tri.b), tri.c), tmin,
                                 limit, &t_box))
       continue;
     t = rg_fmax(t, t_box);
     if (!(t < limit)) continue;
-#endif
-#ifdef RG_PRICE_NO_TIES
-    int better = t < hit->t;
-#else
     int better = t < hit->t || (t == hit->t && (tri.id < hit->triangle ||
                                                (tri.id == hit->triangle && instance < hit->instance)));
-#endif
     if (!better) continue;
     hit->t = t;
     hit->u = u;
@@ -242,8 +222,9 @@ RG_HOT int rg_test_triangles_inline(const RgSceneView* s, const RgRayPre* r, rg_
 }
 
 /* What the two-child and stackless walks call, at two or more places each:
- * forced inline at each of them, the ordered walk ran 13% slower on PoCL, so
- * there the compiler decides. The wide walk, with one call, inlines it. */
+ * a copy of the triangle loop at each call site grows the walk's loop body
+ * past what PoCL keeps fast (docs/KERNELS.md), so there the compiler decides.
+ * The wide walk, with one call, inlines it. */
 RG_INLINE int rg_test_triangles(const RgSceneView* s, const RgRayPre* r, rg_uint first, rg_uint count,
                                 rg_uint group_instance, int merged, float tmin, int any_hit, RgHit* hit) {
   return rg_test_triangles_inline(s, r, first, count, group_instance, merged, tmin, any_hit, hit);
@@ -261,9 +242,7 @@ RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, flo
   if (hl && hr) {
     int near_first = tl <= tr;
     stack_node[*sp] = near_first ? right : left;
-#ifndef RG_PRICE_NO_STACK_T
     stack_t[*sp] = near_first ? tr : tl;
-#endif
     ++*sp;
     *cur = near_first ? left : right;
     return 1;
@@ -272,16 +251,6 @@ RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, flo
     *cur = hl ? left : right;
     return 1;
   }
-#ifdef RG_PRICE_NO_STACK_T
-  /* Measurement only: pop without the entry test (the popped node's own box
-   * tests cull it one step later), as walks that stack only nodes do. */
-  (void)best;
-  (void)stack_t;
-  if (*sp > 0) {
-    *cur = stack_node[--*sp];
-    return 1;
-  }
-#else
   while (*sp > 0) {
     --*sp;
     if (rg_still_open(stack_t[*sp], best)) {
@@ -289,7 +258,6 @@ RG_INLINE int rg_ordered_next(int left, int right, int hl, int hr, float tl, flo
       return 1;
     }
   }
-#endif
   return 0;
 }
 
@@ -306,7 +274,6 @@ RG_INLINE int rg_trace_bottom_ordered(const RgSceneView* s, const RgRayPre* r, R
   int cur = 0;
   for (;;) {
     RgPairView n = rg_load_pair(nodes + cur);
-    RG_STEP(hit->pad0);
     float tl, tr;
     int hl = rg_intersect_box_enter(r, n.l_lo, n.l_hi, tmin, hit->t, &tl);
     int hr = rg_intersect_box_enter(r, n.r_lo, n.r_hi, tmin, hit->t, &tr);
@@ -379,7 +346,6 @@ RG_HOT int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh 
   int cur = 0;
   for (;;) {
     RG_GLOBAL const RgBvhQuad* n = nodes + cur;
-    RG_STEP(hit->pad0);
     float te[RG_WIDE];
     int link[RG_WIDE];
     rg_uint cnt[RG_WIDE];
@@ -408,7 +374,8 @@ RG_HOT int rg_trace_bottom_wide(const RgSceneView* s, const RgRayPre* r, RgMesh 
      * open are popped: leaves are tested there, in order of their boxes, so a
      * hit culls the farther ones, and the first inner node is entered. (Testing
      * a node's leaves before its inner children, as the two-child walk does,
-     * costs more here: 8.1 triangle tests a primary ray on Sponza against 7.3.) */
+     * would test a nearer inner child's triangles late, after farther leaves:
+     * more triangle tests a ray, docs/KERNELS.md.) */
     const int base = sp;
     for (int k = 0; k < RG_WIDE; ++k) {
       if (!((mask >> k) & 1)) continue;
@@ -472,7 +439,6 @@ RG_INLINE RgHit rg_trace_ordered(const RgSceneView* s, rg_float3 org, rg_float3 
   int cur = 0;
   for (;;) {
     RgPairView n = rg_load_pair(s->top2 + cur);
-    RG_STEP(hit.pad0);
     float tl, tr;
     int hl = rg_intersect_box_enter(&world, n.l_lo - pad, n.l_hi + pad, tmin, hit.t, &tl);
     int hr = rg_intersect_box_enter(&world, n.r_lo - pad, n.r_hi + pad, tmin, hit.t, &tr);
@@ -506,7 +472,6 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
   rg_uint i = 0u;
   while (i < s->top_count) {
     RgNodeView node = rg_load_node(s->top + i);
-    RG_STEP(hit.pad0);
     if (!rg_intersect_box(&world, node.lo - pad, node.hi + pad, tmin, hit.t)) {
       i = (rg_uint)node.escape;
       continue;
@@ -528,7 +493,6 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
       rg_uint j = 0u;
       while (j < mesh.node_count) {
         RgNodeView bn = rg_load_node(s->bottom + mesh.node_offset + j);
-        RG_STEP(hit.pad0);
         if (!rg_intersect_box(&object_ray, bn.lo, bn.hi, tmin, hit.t)) {
           j = (rg_uint)bn.escape;
           continue;

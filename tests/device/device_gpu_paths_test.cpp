@@ -1,15 +1,17 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
 // Kernels built with RG_VECTOR_LOADS (nodes and triangles in 16-byte loads,
-// the default) against field reads, a program per BVH mode against one for
-// all, and frames rendered into a caller's
-// Frame against fresh ones: each must give the same bits as the other path,
-// so both are run here, on whatever device this host has.
+// the default) against field reads, with the CPU tuning against without, a
+// program per BVH mode against one for all (each path chosen through the
+// harness's KernelOverrides, render/program_options.h), and frames rendered
+// into a caller's Frame against fresh ones: each must give the same bits as
+// the other path, so both are run here, on whatever device this host has.
 #include <rendergirl/defaults.h>
 #include <rendergirl/error.h>
 #include <rendergirl/obj_loader.h>
 #include <rendergirl/renderer.h>
 #include <rendergirl/snapshot.h>
 
+#include "render/program_options.h"
 #include "support/kernel_values.h"
 #include "support/shared_renderer.h"
 #include "support/test_paths.h"
@@ -18,6 +20,7 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -30,9 +33,11 @@ bool SameHit(const RgHit& a, const RgHit& b) {
          test::SameBits(a.u, b.u) && test::SameBits(a.v, b.v);
 }
 
-// Traces the bunny in every mode with an environment switch of the kernel
-// build off and on; the hits must be the same bits.
-void ExpectSameHitsWithSwitch(const Renderer& shared, const char* variable, const char* what) {
+// Traces the bunny in every mode with one switch of the kernel build off and
+// on; the hits must be the same bits, and the two programs must differ where
+// the switch applies to this device.
+void ExpectSameHitsWithSwitch(const Renderer& shared, std::optional<bool> KernelOverrides::*knob, bool applies,
+                              const char* what) {
   Scene scene;
   LoadObj(test::BundledScene("stanford_bunny/stanford-bunny.obj"), scene);
   const Camera camera = FrameBounds(scene.WorldBounds(), 40.0f, 1.0f);
@@ -44,13 +49,20 @@ void ExpectSameHitsWithSwitch(const Renderer& shared, const char* variable, cons
     const uint32_t side = kBvhModes[m] == BvhMode::Paper ? 24 : 96;
     rays[m] = PixelCentreRays(camera, side, side);
   }
+  std::string options[2];
   for (int on = 0; on < 2; ++on) {
-    test::ScopedEnv env(variable, on ? "1" : "0");
+    KernelOverrides overrides;
+    overrides.*knob = on != 0;
+    ScopedKernelOverrides scope(overrides);
+    options[on] = KernelBuildOptions(shared.Device(), RG_BVH_SAH);
     Renderer r;
     r.Open(shared.Device().name);
     for (size_t m = 0; m < kModes; ++m) hits[on][m] = r.Trace(builder.Build(scene, kBvhModes[m]), rays[m]);
     r.Shutdown();
   }
+  EXPECT_FALSE(GetKernelOverrides().*knob) << "the scope must restore the shipped rule";
+  if (applies) EXPECT_NE(options[0], options[1]) << "the switch must reach the build options";
+  else EXPECT_EQ(options[0], options[1]) << "the switch does not apply to this device";
   for (size_t m = 0; m < kModes; ++m) {
     SCOPED_TRACE(BvhModeName(kBvhModes[m]));
     ASSERT_EQ(hits[0][m].size(), hits[1][m].size());
@@ -66,21 +78,23 @@ void ExpectSameHitsWithSwitch(const Renderer& shared, const char* variable, cons
 
 TEST(DeviceVectorLoads, SameHitsAsFieldReadsInEveryMode) {
   RG_REQUIRE_RENDERER(shared);
-  ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_VECTOR_LOADS", "16-byte loads and field reads traced different hits");
+  ExpectSameHitsWithSwitch(*shared, &KernelOverrides::vectorLoads, true,
+                           "16-byte loads and field reads traced different hits");
 }
 
 TEST(DeviceCpuTuning, SameHitsWithPlainMinMax) {
   // RG_FAST_MINMAX applies to CPU devices only; elsewhere
   // both runs build the same program, and must agree all the more.
   RG_REQUIRE_RENDERER(shared);
-  ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_CPU_TUNING", "the CPU tuning changed hits");
+  ExpectSameHitsWithSwitch(*shared, &KernelOverrides::cpuTuning, shared->Device().type == "cpu",
+                           "the CPU tuning changed hits");
 }
 
 TEST(DeviceKernelPerMode, SameHitsAsTheProgramWithEveryMode) {
   // GPUs build a program per BVH mode (RG_KERNEL_MODE), CPUs one for all: both
   // are run here on this host's device, one renderer switching between modes.
   RG_REQUIRE_RENDERER(shared);
-  ExpectSameHitsWithSwitch(*shared, "RENDERGIRL_KERNEL_PER_MODE", "a program per mode traced different hits");
+  ExpectSameHitsWithSwitch(*shared, &KernelOverrides::perMode, true, "a program per mode traced different hits");
 }
 
 TEST(DeviceFrameReuse, RenderingIntoAFrameGivesTheSameBitsAndKeepsItsBuffers) {

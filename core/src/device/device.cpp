@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
-#include <cstdlib>
 #include <mutex>
 #include <string>
 
@@ -144,18 +143,7 @@ std::string PlatformString(cl_platform_id platform, cl_platform_info what) {
   return s;
 }
 
-// PoCL compiles work-groups one of several ways; its default (loop
-// vectorisation) ran the traversal kernels at half the speed of "cbs" on a
-// Xeon (Sponza, trace only and shaded, docs/PERFORMANCE.md). PoCL reads the
-// choice from its environment, so it is set once, before the first platform
-// query, and only where the user has not chosen.
-void ChoosePoclWorkGroupMethod() {
-  static std::once_flag once;
-  std::call_once(once, [] { setenv("POCL_WORK_GROUP_METHOD", "cbs", 0); });
-}
-
 std::vector<DeviceRef> EnumerateDevices() {
-  ChoosePoclWorkGroupMethod();
   std::vector<DeviceRef> out;
   cl_uint platformCount = 0;
   // No ICD, or an ICD loader with no vendor: "no platform" is a state, not an error.

@@ -9,80 +9,89 @@
 
 #include <cctype>
 #include <cstdlib>
+#include <mutex>
 #include <string>
 
 namespace rg {
 namespace {
 
-// The variable's value, or nullptr when it is unset or empty.
-const char* Env(const char* name) {
-  const char* e = std::getenv(name);
-  return e && *e ? e : nullptr;
-}
-
 bool IsNvidia(const DeviceInfo& info) { return info.platform.find("NVIDIA") != std::string::npos; }
+
+// The overrides are process-wide (renderers on several threads read them), so
+// they are copied out under a lock.
+std::mutex g_overridesMutex;
+KernelOverrides g_overrides;
 
 }  // namespace
 
+void SetKernelOverrides(const KernelOverrides& overrides) {
+  if (overrides.nvRegisterCap && *overrides.nvRegisterCap > 255)
+    throw Error(fmt::format("register cap {} is out of range (0 to 255)", *overrides.nvRegisterCap));
+  std::lock_guard lock(g_overridesMutex);
+  g_overrides = overrides;
+}
+
+KernelOverrides GetKernelOverrides() {
+  std::lock_guard lock(g_overridesMutex);
+  return g_overrides;
+}
+
+uint32_t ParseRegisterCap(const std::string& option, const std::string& text) {
+  bool digits = !text.empty() && text.size() <= 3;
+  for (char c : text) digits = digits && std::isdigit(static_cast<unsigned char>(c));
+  const unsigned long v = digits ? std::strtoul(text.c_str(), nullptr, 10) : 256;
+  if (v > 255) throw Error(fmt::format("{}={} is not a register count (0 to 255)", option, text));
+  return static_cast<uint32_t>(v);
+}
+
 bool KernelPerMode(const DeviceInfo& info) {
-  if (const char* e = Env("RENDERGIRL_KERNEL_PER_MODE")) return std::string(e) != "0";
+  if (const std::optional<bool> set = GetKernelOverrides().perMode) return *set;
   return info.type == "gpu";
 }
 
 uint32_t NvRegisterCap(const DeviceInfo& info, uint32_t kernelMode) {
   if (!IsNvidia(info)) return 0;
-  if (const char* e = Env("RENDERGIRL_NV_MAXRREGCOUNT")) {
-    char* end = nullptr;
-    const unsigned long v = std::strtoul(e, &end, 10);
-    if (end == e || *end != '\0' || v > 255)
-      throw Error(fmt::format("RENDERGIRL_NV_MAXRREGCOUNT={} is not a register count (0 to 255)", e));
-    return static_cast<uint32_t>(v);
-  }
+  if (const std::optional<uint32_t> set = GetKernelOverrides().nvRegisterCap) return *set;
   return kernelMode == RG_BVH_WIDE ? 88u : 72u;
 }
 
 std::string KernelBuildOptions(const DeviceInfo& info, uint32_t kernelMode) {
+  const KernelOverrides overrides = GetKernelOverrides();
   std::string options = "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt";
-  // Nodes and triangles in 16-byte loads (kernels/shared/rg_traverse.h):
-  // 11% faster on GPUs, and on PoCL with its cbs work-group method no slower
-  // (field reads won only under its loop vectoriser). RENDERGIRL_VECTOR_LOADS=0
-  // reads field by field, for comparisons.
-  bool vectorLoads = true;
-  if (const char* e = Env("RENDERGIRL_VECTOR_LOADS")) vectorLoads = std::string(e) != "0";
-  if (vectorLoads) options += " -DRG_VECTOR_LOADS=1";
+  // Nodes and triangles in 16-byte loads (RG_VECTOR_LOADS, kernels/shared/
+  // rg_traverse.h): a struct of floats is only known to be 4-byte aligned, so
+  // its fields compile to a 4-byte load each, while the buffers are 64-byte
+  // aligned and every record a multiple of 16 bytes. Same values either way.
+  if (overrides.vectorLoads.value_or(true)) options += " -DRG_VECTOR_LOADS=1";
   // GPUs get a program per BVH mode, holding only that mode's walk
-  // (RG_KERNEL_MODE, kernels/shared/rg_traverse.h): registers are allocated per
-  // kernel, and with every walk in one kernel the wide walk's raised them for
-  // all (rg_trace_camera 115 registers and a 2 KB stack frame on sm_90).
-  // RENDERGIRL_KERNEL_PER_MODE=1/0 turns it on/off on any device.
+  // (RG_KERNEL_MODE, kernels/shared/rg_traverse.h): registers are allocated
+  // per kernel, and with every walk in one kernel the widest walk's needs set
+  // the count (and the stack frame) for all. CPUs have no register file to
+  // share out, and one program saves compiles there.
   if (KernelPerMode(info)) options += " -DRG_KERNEL_MODE=" + std::to_string(kernelMode);
   if (const uint32_t cap = NvRegisterCap(info, kernelMode)) options += " -cl-nv-maxrregcount=" + std::to_string(cap);
-  // On CPUs fmin/fmax cost a compare and a blend each for their NaN rule;
-  // the slab tests, which never see a NaN, take plain min/max there
-  // (RG_FAST_MINMAX, kernels/shared/rg_compat.h): the wide walk ran 6% faster
-  // on PoCL. GPUs have a one-instruction fmin. The traversal's inner helpers
-  // are forced inline there too (RG_FORCE_INLINE, rg_compat.h): PoCL left them
-  // as calls, and inlined the same rays ran 9.5% faster in the wide mode and
-  // 4.4% in the ordered one; GPU compilers inline them anyway.
-  // RENDERGIRL_CPU_TUNING=0 leaves both out, for comparisons.
-  // (Forcing the whole walks inline measured no faster and made PoCL's first
-  // compile 7.6 s instead of 2 s.)
-  if (info.type == "cpu") {
-    bool tuning = true;
-    if (const char* e = Env("RENDERGIRL_CPU_TUNING")) tuning = std::string(e) != "0";
-    if (tuning) options += " -DRG_FAST_MINMAX=1 -DRG_FORCE_INLINE=1";
-  }
-  // The compiled program depends on PoCL's work-group method (see device.cpp):
-  // name it in the options, so the program cache keeps the two apart.
+  // On CPUs fmin/fmax cost a compare and a blend each for their NaN rule; the
+  // slab tests, which never see a NaN, take plain min/max there
+  // (RG_FAST_MINMAX, kernels/shared/rg_compat.h), while GPUs have a
+  // one-instruction fmin. PoCL leaves the traversal's small helpers as calls
+  // inside the hot loop, so they are forced inline there (RG_FORCE_INLINE);
+  // GPU compilers inline them anyway. The whole walks are left to the
+  // compiler: forcing them inline bought no speed and multiplied PoCL's first
+  // compile time (docs/KERNELS.md).
+  if (info.type == "cpu" && overrides.cpuTuning.value_or(true)) options += " -DRG_FAST_MINMAX=1 -DRG_FORCE_INLINE=1";
+  // PoCL's work-group method (POCL_WORK_GROUP_METHOD, the user's to set; the
+  // library reads it and never sets it: docs/KERNELS.md) changes the compiled
+  // program. Naming it in the options keys our program cache and PoCL's own
+  // kernel cache on it, so a binary built under one method is not reused
+  // under another.
   if (info.platform.find("Portable Computing Language") != std::string::npos) {
-    const char* set = Env("POCL_WORK_GROUP_METHOD");
-    std::string method = set ? set : "default";
+    const char* set = std::getenv("POCL_WORK_GROUP_METHOD");
+    std::string method = set && *set ? set : "default";
     for (char& c : method)
       if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
     options += " -DRG_POCL_WORK_GROUP_" + method;
   }
-  // Development and benchmark switches of the kernels (e.g. -DRG_COUNT_STEPS).
-  if (const char* e = Env("RENDERGIRL_KERNEL_DEFINES")) options += std::string(" ") + e;
+  if (!overrides.extraOptions.empty()) options += " " + overrides.extraOptions;
   return options;
 }
 
