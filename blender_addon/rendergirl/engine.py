@@ -10,6 +10,16 @@ from . import devices, export, native
 # Blender's Depth pass holds this where nothing was hit.
 BACKGROUND_DEPTH = 1e10
 
+# True: clear the session and export everything on every render, as the engine
+# did before exports became incremental (for timing the difference; see
+# tests/blender/rerender_timing.py).
+FULL_EXPORT_EVERY_RENDER = False
+
+# What the last render's export did: full (bool), meshes_sent, moved, export_ms,
+# and render_ms (session.render), for tests and timing; the session's counters
+# tell what the core did.
+last_export = {}
+
 
 def _set_pass(render_pass, pixels, channels):
     """Writes float32 pixels (bottom row first) into a render pass with foreach_set,
@@ -74,11 +84,16 @@ class RenderGirlEngine(bpy.types.RenderEngine):
             devices.refresh()
         session.open(devices.spec(props.device))
         self.update_stats("", "RenderGirl: exporting scene")
-        session.clear()
-        session.set_world(list(export.world_color(scene)))
-        exporter = export.Exporter(rg, session)
-        exporter.export(depsgraph, self.cancelled)
-        if self.cancelled():
+        # Only what changed since the last render of this session is sent
+        # (export.Exporter); the record of what the session holds lives as long
+        # as the session does.
+        export_start = time.monotonic()
+        exporter = export.Exporter(rg, session, native.export_record(), full=FULL_EXPORT_EVERY_RENDER)
+        exported = exporter.export(depsgraph, self.cancelled)
+        last_export.clear()
+        last_export.update(full=exporter.full, meshes_sent=exporter.meshes_sent, moved=exporter.moved,
+                           export_ms=(time.monotonic() - export_start) * 1000.0)
+        if exported is None or self.cancelled():
             return
         for name in exporter.skipped_lights:
             self.report({"WARNING"}, "RenderGirl: light '%s' has a type the core cannot render" % name)
@@ -108,7 +123,9 @@ class RenderGirlEngine(bpy.types.RenderEngine):
                                   % (device, counts["triangles"], int(fraction * 100)))
             return self.cancelled()
 
+        render_start = time.monotonic()
         result = session.render(frame.camera, settings, progress)
+        last_export["render_ms"] = (time.monotonic() - render_start) * 1000.0
         if not result.complete and self.cancelled():
             return
         self.write_result(result, frame, width, height, want_depth, want_normal)

@@ -11,8 +11,10 @@ radiant intensity (W/sr, point and spot) or irradiance (W/m^2, sun), so
                emitter); the core has no area lights, so shadows stay hard.
 These match Cycles for a white diffuse plane to within its noise (docs/BLENDER.md).
 """
+import hashlib
 import math
 
+import bpy
 import numpy as np
 
 # Blinn-Phong exponent range the roughness mapping produces.
@@ -211,88 +213,296 @@ class CameraFrame:
         return (1.0 / np.sqrt(dx * dx + dy * dy + 1.0)).astype(np.float32)
 
 
-def _mesh_arrays(mesh):
-    """Positions, triangles, per-triangle material slots and, when the mesh is
-    smooth or has custom normals, per-corner normals, all via foreach_get."""
-    if hasattr(mesh, "calc_normals_split"):  # Blender < 4.1 fills split normals on request
-        mesh.calc_normals_split()
+def _prepare(mesh):
+    """Fills the mesh's loop triangles."""
     mesh.calc_loop_triangles()
+
+
+def _face_attribute(mesh, name, data_type, dtype):
+    a = mesh.attributes.get(name)
+    if a is None or a.domain != "FACE" or a.data_type != data_type:
+        return None
+    out = np.empty(len(mesh.polygons), dtype=dtype)
+    a.data.foreach_get("value", out)
+    return out
+
+
+def _mesh_arrays(mesh):
+    """Positions, triangles, per-triangle material slots and smooth flags, via
+    foreach_get. Arrays are read in the types Blender stores (unsigned for
+    indices in 3.x), so foreach_get copies them whole instead of item by item;
+    from Blender 4.1, face data comes from the attributes and
+    loop_triangle_polygons, which are plain arrays too."""
     nv, nt = len(mesh.vertices), len(mesh.loop_triangles)
     pos = np.empty(nv * 3, dtype=np.float32)
     mesh.vertices.foreach_get("co", pos)
-    tris = np.empty(nt * 3, dtype=np.int32)
-    mesh.loop_triangles.foreach_get("vertices", tris)
-    mats = np.empty(nt, dtype=np.int32)
-    mesh.loop_triangles.foreach_get("material_index", mats)
-    normals = None
-    if nt:
+    polys = getattr(mesh, "loop_triangle_polygons", None)
+    corner_vert = mesh.attributes.get(".corner_vert") if hasattr(mesh, "attributes") else None
+    if nt and polys is not None and bpy.app.version >= (4, 1, 0):
+        tri_poly = np.empty(nt, dtype=np.int32)
+        polys.foreach_get("value", tri_poly)
+        if corner_vert is not None and corner_vert.domain == "CORNER" and corner_vert.data_type == "INT":
+            loops = np.empty(nt * 3, dtype=np.uint32)
+            mesh.loop_triangles.foreach_get("loops", loops)
+            cv = np.empty(len(mesh.loops), dtype=np.int32)
+            corner_vert.data.foreach_get("value", cv)
+            tris = cv[loops]
+        else:
+            tris = np.empty(nt * 3, dtype=np.uint32)
+            mesh.loop_triangles.foreach_get("vertices", tris)
+        face_mats = _face_attribute(mesh, "material_index", "INT", np.int32)
+        mats = face_mats[tri_poly] if face_mats is not None else np.zeros(nt, dtype=np.int32)
+        sharp = _face_attribute(mesh, "sharp_face", "BOOLEAN", bool)
+        smooth = ~sharp[tri_poly] if sharp is not None else np.ones(nt, dtype=bool)
+    else:
+        tris = np.empty(nt * 3, dtype=np.uint32)
+        mesh.loop_triangles.foreach_get("vertices", tris)
+        mats = np.empty(nt, dtype=np.uint32)
+        mesh.loop_triangles.foreach_get("material_index", mats)
         smooth = np.empty(nt, dtype=bool)
-        mesh.loop_triangles.foreach_get("use_smooth", smooth)
-        if mesh.has_custom_normals or smooth.any():
-            normals = np.empty(nt * 9, dtype=np.float32)
-            mesh.loop_triangles.foreach_get("split_normals", normals)
-    return pos.reshape(-1, 3), tris.reshape(-1, 3), mats, normals
+        if nt:
+            mesh.loop_triangles.foreach_get("use_smooth", smooth)
+    return pos.reshape(-1, 3), np.ascontiguousarray(tris, dtype=np.uint32).reshape(-1, 3), mats, smooth
+
+
+def _corner_normals(mesh, smooth):
+    """Per-corner normals when the mesh is smooth or has custom normals, else None."""
+    if len(smooth) == 0 or not (mesh.has_custom_normals or smooth.any()):
+        return None
+    if hasattr(mesh, "calc_normals_split"):  # Blender < 4.1 fills split normals on request
+        mesh.calc_normals_split()
+    normals = np.empty(len(smooth) * 9, dtype=np.float32)
+    mesh.loop_triangles.foreach_get("split_normals", normals)
+    return normals
+
+
+def _digest(*arrays):
+    """A fast hash of arrays' bytes (SHA-1 runs at about 1.5 GB/s, far below the
+    cost of exporting and building what it lets us skip)."""
+    h = hashlib.sha1()
+    for a in arrays:
+        if a is not None:
+            h.update(memoryview(np.ascontiguousarray(a)).cast("B"))
+        h.update(b"|")
+    return h.hexdigest()
+
+
+class MeshData:
+    """One evaluated mesh read for export: arrays, material table and fingerprint."""
+
+    def __init__(self, name, pos, tris, mats, normals, fingerprint):
+        self.name, self.pos, self.tris, self.mats, self.normals = name, pos, tris, mats, normals
+        self.fingerprint = fingerprint
+        self.triangles = len(tris)
+
+
+class SceneRecord:
+    """What the session holds after a successful export, kept across renders of one
+    Blender session so the next export sends only what changed. Instances are
+    matched by position in depsgraph.object_instances (with their names and the
+    mesh each uses), meshes by first use, materials by name."""
+
+    def __init__(self):
+        self.signature = None  # per core instance: (name, mesh ordinal)
+        self.meshes = []       # per mesh ordinal: (core mesh index or None, fingerprint, triangles)
+        self.matrices = []     # per core instance: float32 4x4 object to world
+        self.materials = {}    # Blender material name (None: none) -> (core index, converted values)
+        self.lights = None     # converted light values, in order
+        self.world = None
+        self.counts = None     # (meshes, instances) the session held afterwards
+
+
+class NeedFullExport(Exception):
+    """The change cannot be expressed incrementally: clear and export everything."""
+
+
+def _material_values(m):
+    return (m.name, tuple(m.kd), tuple(m.ks), tuple(m.ke), m.ns, m.d, m.ni, m.illum)
+
+
+def _light_values(l):
+    return (int(l.type), tuple(l.position), tuple(l.direction), tuple(l.color), l.intensity,
+            l.inner_cone_deg, l.outer_cone_deg)
+
+
+_OBJECT_TYPES = {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES"}
 
 
 class Exporter:
-    """Fills a session from a depsgraph. Meshes are keyed by their evaluated
-    data, so every instance of one mesh shares a single core mesh."""
+    """Fills a session from a depsgraph. Meshes are keyed by their evaluated data,
+    so every instance of one mesh shares a single core mesh.
 
-    def __init__(self, rg, session):
+    With a SceneRecord of an earlier export into the same session, export() sends
+    only what changed: moved instances (set_instance_transform), edited materials
+    (set_material, add_material), meshes with new data and the same triangle
+    count (replace_mesh), lights and world when they differ; an unchanged scene
+    sends nothing. Anything else (objects added or removed, a triangle count
+    changed) clears the session and exports everything, as a first render does."""
+
+    def __init__(self, rg, session, record=None, full=False):
         self.rg = rg
         self.session = session
-        self.meshes = {}
-        self.materials = {}
+        self.record = record if record is not None else SceneRecord()
+        self.force_full = full
         self.skipped_lights = []
+        self.full = False          # set by export(): True when everything was sent again
+        self.meshes_sent = 0       # meshes added or replaced by export()
+        self.moved = 0             # instances moved by export()
 
+    # Materials: core index by Blender name, converted once per export.
     def material_index(self, material):
         key = material.name if material is not None else None
-        if key not in self.materials:
-            self.materials[key] = 0 if material is None else self.session.add_material(
-                convert_material(self.rg, material))
-        return self.materials[key]
+        if key is None:
+            return 0
+        if key in self._seen_materials:
+            return self._seen_materials[key]
+        m = convert_material(self.rg, material)
+        values = _material_values(m)
+        known = self._materials.get(key)
+        if known is None:
+            index = self.session.add_material(m)
+        else:
+            index = known[0]
+            if known[1] != values:
+                self.session.set_material(index, m)
+        self._materials[key] = (index, values)
+        self._seen_materials[key] = index
+        return index
 
-    def mesh_for(self, ob):
-        """Core mesh index for an evaluated object (None when it has no triangles)."""
-        key = ob.data.as_pointer() if ob.type == "MESH" and ob.data is not None else ("object", ob.name)
-        if key in self.meshes:
-            return self.meshes[key]
-        mesh = ob.to_mesh()
+    def read_mesh(self, ob):
+        """The evaluated object's mesh as MeshData (None when it has no triangles)."""
+        # A mesh object's evaluated data is its final mesh (modifiers applied):
+        # read in place, without the copy to_mesh() makes before Blender 4.
+        own = ob.type != "MESH" or ob.data is None
+        mesh = ob.to_mesh() if own else ob.data
         try:
             if mesh is None or len(mesh.polygons) == 0:
-                self.meshes[key] = None
                 return None
-            pos, tris, slots, normals = _mesh_arrays(mesh)
+            _prepare(mesh)
+            pos, tris, slots, smooth = _mesh_arrays(mesh)
             table = [self.material_index(s.material) for s in ob.material_slots] or [0]
             table = np.array(table, dtype=np.int32)
             mats = table[np.clip(slots, 0, len(table) - 1)]
-            index = self.session.add_mesh(ob.name, pos, tris, mats, normals)
+            # Split normals depend on more than positions and triangles (auto
+            # smooth, sharp edges, custom normals), so they are read and hashed too.
+            normals = _corner_normals(mesh, smooth)
+            # A forced full export keeps no record to compare with, so it hashes nothing.
+            fingerprint = None if self.force_full else (len(pos), len(tris), _digest(pos, tris, mats, normals))
+            return MeshData(ob.name, pos, tris, mats, normals, fingerprint)
         finally:
-            ob.to_mesh_clear()
-        self.meshes[key] = index
-        return index
+            if own:
+                ob.to_mesh_clear()
 
     def export(self, depsgraph, test_break=None):
-        """Adds every visible mesh instance and light; returns the instance count."""
-        instances = 0
+        """Brings the session up to date with the depsgraph; returns the instance count
+        (None when test_break stopped it, leaving the record invalid)."""
+        rec = self.record
+        incremental = (not self.force_full and rec.signature is not None and
+                       rec.counts == self._session_counts() and not self._wasteful())
+        if incremental:
+            try:
+                result = self._export(depsgraph, test_break, incremental=True)
+            except NeedFullExport:
+                result = self._export(depsgraph, test_break, incremental=False)
+        else:
+            result = self._export(depsgraph, test_break, incremental=False)
+        return result
+
+    def _wasteful(self):
+        """True when replace_mesh has left more unused vertices or normals in the
+        session than it uses (and over a million): a full export compacts them."""
+        c = self.session.counts
+        return any(c["unused_" + k] > max(c[k] - c["unused_" + k], 1 << 20) for k in ("vertices", "normals"))
+
+    def _session_counts(self):
+        c = self.session.counts
+        return (c["meshes"], c["instances"])
+
+    def _export(self, depsgraph, test_break, incremental):
+        rec = self.record
+        old = (rec.signature, rec.meshes, rec.matrices)
+        # Until this export ends well, the record describes nothing.
+        rec.signature = None
+        self.full = not incremental
+        self.meshes_sent = self.moved = 0
+        self.skipped_lights = []
+        if not incremental:
+            self.session.clear()
+            rec.materials, rec.lights, rec.world = {}, None, None
+        self._materials = rec.materials
+        self._seen_materials = {}
+        old_signature, old_meshes, old_matrices = old if incremental else (None, [], [])
+
+        signature, meshes, matrices, lights = [], [], [], []
+        keys = {}  # evaluated data -> mesh ordinal
         for inst in depsgraph.object_instances:
             if test_break is not None and test_break():
-                break
+                return None
             ob = inst.object
             if ob.type == "LIGHT":
                 light = convert_light(self.rg, ob)
                 if light is None:
                     self.skipped_lights.append(ob.name)
                 else:
-                    self.session.add_light(light)
+                    lights.append(light)
                 continue
-            if ob.type not in {"MESH", "CURVE", "SURFACE", "META", "FONT", "CURVES"}:
+            if ob.type not in _OBJECT_TYPES:
                 continue
-            mesh = self.mesh_for(ob)
-            if mesh is None:
+            key = ob.data.as_pointer() if ob.type == "MESH" and ob.data is not None else ("object", ob.name)
+            ordinal = keys.get(key)
+            if ordinal is None:  # first use: read (and send) the mesh now, while `ob` is valid
+                ordinal = keys[key] = len(meshes)
+                meshes.append(self._mesh(ob, ordinal, old_meshes, incremental))
+            if meshes[ordinal][0] is None:
                 continue
             matrix = np.array(inst.matrix_world, dtype=np.float32)
             name = ob.name if not inst.is_instance else "%s (instance)" % ob.name
-            self.session.add_instance(mesh, matrix, name)
-            instances += 1
-        return instances
+            i = len(signature)
+            signature.append((name, ordinal))
+            matrices.append(matrix)
+            if incremental:
+                if i >= len(old_signature) or old_signature[i] != signature[i]:
+                    raise NeedFullExport()
+                if not np.array_equal(old_matrices[i], matrix):
+                    self.session.set_instance_transform(i, matrix)
+                    self.moved += 1
+            else:
+                self.session.add_instance(meshes[ordinal][0], matrix, name)
+        if incremental and (len(signature) != len(old_signature) or len(meshes) != len(old_meshes)):
+            raise NeedFullExport()
+
+        light_values = [_light_values(l) for l in lights]
+        if light_values != rec.lights:
+            self.session.set_lights(lights)
+            rec.lights = light_values
+        world = tuple(float(c) for c in world_color(depsgraph.scene))
+        if world != rec.world:
+            self.session.set_world(list(world))
+            rec.world = world
+        rec.signature, rec.meshes, rec.matrices = signature, meshes, matrices
+        rec.counts = self._session_counts()
+        if self.force_full:
+            rec.signature = None  # no fingerprints were taken: the next export is a full one too
+        return len(signature)
+
+    def _mesh(self, ob, ordinal, old_meshes, incremental):
+        """(core mesh index or None, fingerprint, triangles) for a mesh met for the first time."""
+        data = self.read_mesh(ob)
+        if data is None:
+            if incremental and (ordinal >= len(old_meshes) or old_meshes[ordinal][0] is not None):
+                raise NeedFullExport()
+            return (None, None, 0)
+        if not incremental:
+            index = self.session.add_mesh(data.name, data.pos, data.tris, data.mats, data.normals)
+            self.meshes_sent += 1
+            return (index, data.fingerprint, data.triangles)
+        if ordinal >= len(old_meshes) or old_meshes[ordinal][0] is None:
+            raise NeedFullExport()
+        index, fingerprint, triangles = old_meshes[ordinal]
+        if fingerprint == data.fingerprint:
+            return old_meshes[ordinal]
+        if triangles != data.triangles:
+            raise NeedFullExport()  # the core replaces triangles in place only
+        self.session.replace_mesh(index, data.pos, data.tris, data.mats, data.normals)
+        self.meshes_sent += 1
+        return (index, data.fingerprint, data.triangles)

@@ -7,6 +7,7 @@ import sys
 module = None
 error = ""
 session = None
+record = None  # export.SceneRecord: what `session` holds, for incremental exports
 
 
 def load():
@@ -37,8 +38,9 @@ def load():
 
 def get_session():
     """The one render session of this Blender process (created on first use)."""
-    global session
+    global session, record
     if session is None:
+        record = None
         session = load().Session()
         # OpenCL must be released before the interpreter (and the ICD loader's
         # threads) go away; Blender quitting with the engine registered would not.
@@ -46,9 +48,20 @@ def get_session():
     return session
 
 
+def export_record():
+    """The record of what the session's scene holds (see export.Exporter), made
+    with the session and forgotten with it."""
+    global record
+    if record is None:
+        from . import export
+        record = export.SceneRecord()
+    return record
+
+
 def shutdown():
     """Releases the device and the scene; safe to call when nothing was opened."""
-    global session
+    global session, record
+    record = None
     if session is not None:
         session.shutdown()
         session = None

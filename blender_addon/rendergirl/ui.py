@@ -7,11 +7,24 @@ from . import devices, native
 ADDON = __package__
 
 
+def _limits():
+    """(max samples, max depth) from the native module; when it does not load, the
+    same numbers, which mirror core/include/rendergirl/settings.h (RenderSettings::kMaxSpp)
+    and the bounce limit rg::ValidateSettings enforces (RG_MAX_DEPTH_LIMIT)."""
+    rg = native.load()
+    if rg is None:
+        return 65536, 8
+    return rg.MAX_SPP, rg.MAX_DEPTH
+
+
+MAX_SPP, MAX_DEPTH = _limits()
+
+
 class RenderGirlSettings(bpy.types.PropertyGroup):
     samples: bpy.props.IntProperty(name="Samples", description="Stratified samples per pixel",
-                                   default=16, min=1, max=65536, soft_max=1024)
+                                   default=16, min=1, max=MAX_SPP, soft_max=min(1024, MAX_SPP))
     max_depth: bpy.props.IntProperty(name="Max Depth", description="Reflection and refraction bounces",
-                                     default=4, min=0, max=8)
+                                     default=min(4, MAX_DEPTH), min=0, max=MAX_DEPTH)
     bvh: bpy.props.EnumProperty(
         name="BVH", description="How the acceleration structure is built and walked",
         items=[("SAH", "SAH", "Binned SAH at both levels, stackless walk"),

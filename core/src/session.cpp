@@ -29,6 +29,7 @@ struct Session::Impl {
   Renderer renderer;
   std::string spec;
   bool opened = false;  // Open() succeeded since the last Shutdown()
+  bool defaultLight = true;
   RenderStats lastStats;
   SessionCounters counters;
   uint64_t meshWritesBefore = 0;  // MeshWrites of scenes this session replaced
@@ -36,6 +37,13 @@ struct Session::Impl {
   void CheckNotInRender(const char* what) const {
     if (renderThread.load() == std::this_thread::get_id())
       throw Error(fmt::format("Session::{} cannot be called from a render's progress callback", what));
+  }
+
+  // The lock, refused to the render's own thread (its progress callback),
+  // which would otherwise wait for itself.
+  std::unique_lock<std::mutex> Lock(const char* what) const {
+    CheckNotInRender(what);
+    return std::unique_lock<std::mutex>(mutex);
   }
 
   // Cancels a render running on another thread, so a caller about to take the
@@ -62,7 +70,7 @@ struct Session::Impl {
     builder.Update(*scene, settings.bvh, settings.spatialSplits, snapshot, false);
     std::vector<RgLight> now;
     if (scene->Lights().empty()) {
-      now.push_back(ToDeviceLight(DefaultLight(camera, snapshot.bounds)));
+      if (defaultLight) now.push_back(ToDeviceLight(DefaultLight(camera, snapshot.bounds)));
     } else {
       now.reserve(scene->Lights().size());
       for (const Light& l : scene->Lights()) now.push_back(ToDeviceLight(l));
@@ -94,11 +102,11 @@ void Session::Open(const std::string& spec) {
   Impl& s = *m_impl;
   s.CheckNotInRender("Open");
   {
-    std::lock_guard lock(s.mutex);
+    const auto lock = s.Lock("Open");
     if (s.opened && s.renderer.IsOpen() && s.spec == spec) return;
   }
   s.CancelRunning();
-  std::lock_guard lock(s.mutex);
+  const auto lock = s.Lock("Open");
   s.renderer.ResetCancel();
   if (s.opened && s.renderer.IsOpen() && s.spec == spec) return;
   s.opened = false;
@@ -108,12 +116,12 @@ void Session::Open(const std::string& spec) {
 }
 
 bool Session::IsOpen() const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("IsOpen");
   return m_impl->opened && m_impl->renderer.IsOpen();
 }
 
 std::vector<DeviceInfo> Session::Devices() const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("Devices");
   return m_impl->renderer.Devices();
 }
 
@@ -126,19 +134,17 @@ std::string Session::DeviceLabel() const {
 }
 
 bool Session::KernelsFromCache() const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("KernelsFromCache");
   return m_impl->renderer.KernelsFromCache();
 }
 
 void Session::SetMemoryLimit(uint64_t bytes) {
-  m_impl->CheckNotInRender("SetMemoryLimit");
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("SetMemoryLimit");
   m_impl->renderer.SetMemoryLimit(bytes);
 }
 
 void Session::SetDeviceSplit(DeviceSplit split) {
-  m_impl->CheckNotInRender("SetDeviceSplit");
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("SetDeviceSplit");
   m_impl->renderer.SetDeviceSplit(std::move(split));
 }
 
@@ -146,7 +152,7 @@ void Session::Shutdown() {
   Impl& s = *m_impl;
   s.CheckNotInRender("Shutdown");
   s.CancelRunning();
-  std::lock_guard lock(s.mutex);
+  const auto lock = s.Lock("Shutdown");
   s.renderer.ResetCancel();
   s.renderer.Shutdown();
   s.opened = false;
@@ -154,13 +160,12 @@ void Session::Shutdown() {
 }
 
 const Scene& Session::GetScene() const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("GetScene");
   return *m_impl->scene;
 }
 
 Scene& Session::EditScene() {
-  m_impl->CheckNotInRender("EditScene");
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("EditScene");
   return *m_impl->scene;
 }
 
@@ -172,39 +177,48 @@ ObjLoadReport Session::LoadObj(const std::string& path) {
   auto fresh = std::make_unique<Scene>();
   ObjLoadReport report = rg::LoadObj(path, *fresh);
   s.CancelRunning();
-  std::lock_guard lock(s.mutex);
+  const auto lock = s.Lock("LoadObj");
   s.renderer.ResetCancel();
   s.ReplaceScene(std::move(fresh));
   return report;
 }
 
+void Session::Edit(const std::function<void(Scene&)>& edit) {
+  const auto lock = m_impl->Lock("Edit");
+  edit(*m_impl->scene);
+}
+
+void Session::SetDefaultLight(bool on) {
+  const auto lock = m_impl->Lock("SetDefaultLight");
+  m_impl->defaultLight = on;
+}
+
 void Session::ClearScene() {
-  m_impl->CheckNotInRender("ClearScene");
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("ClearScene");
   m_impl->ReplaceScene(std::make_unique<Scene>());
 }
 
 Camera Session::FrameScene(float fovYDeg, float aspect) const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("FrameScene");
   return m_impl->Frame(fovYDeg, aspect);
 }
 
 Camera Session::RenderCamera(const RenderSettings& settings) const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("RenderCamera");
   return m_impl->RenderCamera(settings);
 }
 
 std::vector<Light> Session::RenderLights(const Camera& camera) const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("RenderLights");
   const Scene& scene = *m_impl->scene;
   if (!scene.Lights().empty()) return scene.Lights();
+  if (!m_impl->defaultLight) return {};
   return {DefaultLight(camera, scene.WorldBounds())};
 }
 
 BvhStats Session::Prepare(const RenderSettings& settings) {
   Impl& s = *m_impl;
-  s.CheckNotInRender("Prepare");
-  std::lock_guard lock(s.mutex);
+  const auto lock = s.Lock("Prepare");
   ValidateSettings(settings);
   s.Update(settings, s.RenderCamera(settings));
   return s.snapshot.stats;
@@ -218,8 +232,7 @@ Frame Session::Render(const RenderSettings& settings, const ProgressFn& progress
 
 void Session::Render(const RenderSettings& settings, Frame& frame, const ProgressFn& progress) {
   Impl& s = *m_impl;
-  s.CheckNotInRender("Render");
-  std::lock_guard lock(s.mutex);
+  const auto lock = s.Lock("Render");
   ValidateSettings(settings);
   const Camera camera = s.RenderCamera(settings);
   ValidateCamera(camera, settings.width, settings.height);
@@ -246,8 +259,7 @@ void Session::Render(const RenderSettings& settings, Frame& frame, const Progres
 
 std::vector<double> Session::TimeTraceOnly(const RenderSettings& settings, uint32_t repeat) {
   Impl& s = *m_impl;
-  s.CheckNotInRender("TimeTraceOnly");
-  std::lock_guard lock(s.mutex);
+  const auto lock = s.Lock("TimeTraceOnly");
   ValidateSettings(settings);
   const Camera camera = s.RenderCamera(settings);
   s.EnsureOpen();
@@ -260,17 +272,17 @@ void Session::Cancel() { m_impl->renderer.Cancel(); }
 float Session::Progress() const { return m_impl->progress.load(); }
 
 RenderStats Session::LastStats() const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("LastStats");
   return m_impl->lastStats;
 }
 
 BvhStats Session::LastBvhStats() const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("LastBvhStats");
   return m_impl->snapshot.stats;
 }
 
 SessionCounters Session::Counters() const {
-  std::lock_guard lock(m_impl->mutex);
+  const auto lock = m_impl->Lock("Counters");
   SessionCounters c = m_impl->counters;
   c.meshesExported = m_impl->meshWritesBefore + m_impl->scene->MeshWrites();
   return c;

@@ -10,18 +10,21 @@
 
 #include <rendergirl/device.h>
 #include <rendergirl/error.h>
-#include <rendergirl/renderer.h>
+#include <rendergirl/limits.h>
 #include <rendergirl/scene.h>
+#include <rendergirl/session.h>
 #include <rendergirl/settings.h>
-#include <rendergirl/snapshot.h>
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace py = pybind11;
@@ -122,128 +125,328 @@ struct RenderResult {
   RenderStats stats;
 };
 
-// One scene, its BVH cache and one renderer: what a Blender render engine
-// needs. Every method but Cancel() belongs to one thread at a time.
-class Session {
+// The core's limits, as ValidateSettings enforces them.
+
+Mat4 ToMat4(const py::buffer& matrix, const char* what, const std::string& name) {
+  View m = GetView(matrix, "matrix", true, 4);
+  if (m.rows != 4) throw Error(fmt::format("{} '{}': matrix must be 4x4 (got {} rows)", what, name, m.rows));
+  Mat4 t;
+  std::memcpy(t.m.data(), m.Data(), sizeof(float) * 16);
+  return t;
+}
+
+// One mesh's geometry as the caller passed it, checked, before it reaches the scene.
+struct MeshInput {
+  View pos, tri, mat;
+  bool hasMaterials = false;
+  std::vector<Vec3> normals;  // empty: flat shading
+  bool hasNormals = false;
+};
+
+MeshInput ReadMesh(const std::string& name, const py::buffer& positions, const py::buffer& triangles,
+                   const py::object& materials, const py::object& cornerNormals, uint32_t materialCount) {
+  MeshInput in;
+  in.pos = GetView(positions, "positions", true, 3);
+  in.tri = GetView(triangles, "triangles", false, 3);
+  const uint32_t* idx = static_cast<const uint32_t*>(in.tri.Data());
+  for (size_t i = 0; i < in.tri.rows * 3; ++i)
+    if (idx[i] >= in.pos.rows)
+      throw Error(fmt::format("mesh '{}': triangle {} uses vertex {} of {}", name, i / 3,
+                              static_cast<int32_t>(idx[i]), in.pos.rows));
+  if (!materials.is_none()) {
+    in.mat = GetView(materials.cast<py::buffer>(), "materials", false, 1);
+    if (in.mat.rows != in.tri.rows)
+      throw Error(fmt::format("mesh '{}': {} material indices for {} triangles", name, in.mat.rows, in.tri.rows));
+    const uint32_t* mats = static_cast<const uint32_t*>(in.mat.Data());
+    for (size_t i = 0; i < in.mat.rows; ++i)
+      if (mats[i] >= materialCount)
+        throw Error(fmt::format("mesh '{}': triangle {} uses material {} of {}", name, i, mats[i], materialCount));
+    in.hasMaterials = true;
+  }
+  if (!cornerNormals.is_none()) {
+    View nrm = GetView(cornerNormals.cast<py::buffer>(), "corner_normals", true, 3);
+    if (nrm.rows != in.tri.rows * 3)
+      throw Error(fmt::format("mesh '{}': {} corner normals for {} triangles (need 3 per triangle)", name, nrm.rows,
+                              in.tri.rows));
+    in.normals.resize(nrm.rows);
+    std::memcpy(in.normals.data(), nrm.Data(), nrm.rows * sizeof(Vec3));
+    in.hasNormals = true;
+  }
+  return in;
+}
+
+std::span<const Vec3> Positions(const MeshInput& in) {
+  return {static_cast<const Vec3*>(in.pos.Data()), in.pos.rows};
+}
+
+// The scene's triangles for `in` with its vertices at `vertexBase` and its
+// corner normals (if any) at `normalBase`.
+std::vector<Triangle> MakeTriangles(const MeshInput& in, uint32_t vertexBase, int32_t normalBase) {
+  const uint32_t* idx = static_cast<const uint32_t*>(in.tri.Data());
+  const uint32_t* mats = in.hasMaterials ? static_cast<const uint32_t*>(in.mat.Data()) : nullptr;
+  std::vector<Triangle> out(in.tri.rows);
+  for (size_t i = 0; i < in.tri.rows; ++i) {
+    Triangle& t = out[i];
+    for (int k = 0; k < 3; ++k) {
+      t.v[k] = vertexBase + idx[i * 3 + k];
+      t.n[k] = normalBase >= 0 ? normalBase + static_cast<int32_t>(i * 3 + k) : -1;
+    }
+    t.material = mats ? mats[i] : 0u;
+  }
+  return out;
+}
+
+bool SameTriangles(std::span<const Triangle> a, std::span<const Triangle> b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](const Triangle& x, const Triangle& y) {
+           return std::memcmp(&x, &y, sizeof(Triangle)) == 0;
+         });
+}
+
+bool SameVec3(std::span<const Vec3> a, std::span<const Vec3> b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0);
+}
+
+// A thin layer over rg::Session, which owns the scene, its snapshot and the
+// renderer. The layer adds what Python needs: buffers in and out, the GIL
+// released while rendering, and a lock of its own taken with the GIL
+// released, so a thread waiting for a render never holds the GIL the
+// render's progress callback needs (rg::Session's lock is then never waited
+// on), and the scene is only edited while no render runs.
+class PySession {
  public:
-  Session() = default;
-  ~Session() { Shutdown(); }
+  // As Blender's engines do, a scene without lights is lit by its world
+  // alone; default_light turns on the console's default light.
+  PySession() { m_core.SetDefaultLight(false); }
+  bool DefaultLight() const { return m_defaultLight; }
+  void SetDefaultLight(bool on) {
+    auto lock = Lock("default_light");
+    m_core.SetDefaultLight(on);
+    m_defaultLight = on;
+  }
+  ~PySession() {
+    try {
+      Shutdown();
+    } catch (...) {
+    }
+  }
 
   void Open(const std::string& spec) {
-    if (m_renderer && m_renderer->IsOpen() && spec == m_spec) return;
-    std::lock_guard lock(m_cancelMutex);
-    if (!m_renderer) m_renderer = std::make_unique<Renderer>();
-    m_renderer->Shutdown();
-    m_renderer->Open(spec);
+    // As rg::Session::Open: a render in progress is cancelled when the device changes.
+    if (m_rendering.load() && spec != m_spec) m_core.Cancel();
+    auto lock = Lock("open");
+    m_core.Open(spec);
     m_spec = spec;
   }
-  bool IsOpen() const { return m_renderer && m_renderer->IsOpen(); }
-  DeviceInfo Device() const {
-    if (!IsOpen()) throw Error("no device is open (call open() first)");
-    return m_renderer->Device();
+  bool IsOpen() {
+    auto lock = Lock("is_open");
+    return m_core.IsOpen();
   }
+  DeviceInfo Device() {
+    auto lock = Lock("device");
+    const std::vector<DeviceInfo> devices = m_core.Devices();
+    if (devices.empty()) throw Error("no device is open (call open() first)");
+    return devices.front();
+  }
+  // Releases the devices and empties the scene (the Python API's promise).
   void Shutdown() {
-    std::lock_guard lock(m_cancelMutex);
-    if (m_renderer) m_renderer->Shutdown();
-    m_renderer.reset();
-    m_builder.ClearCache();
-    m_scene.Clear();
+    if (m_rendering.load()) m_core.Cancel();
+    auto lock = Lock("shutdown");
+    m_core.Shutdown();
+    m_core.ClearScene();
+    m_ranges.clear();
+    m_spec.clear();
   }
 
-  void Clear() { m_scene.Clear(); }
+  void Clear() {
+    auto lock = Lock("clear");
+    m_core.ClearScene();
+    m_ranges.clear();
+  }
 
-  uint32_t AddMaterial(const Material& m) { return m_scene.AddMaterial(m); }
+  uint32_t AddMaterial(const Material& m) {
+    auto lock = Lock("add_material");
+    return m_core.EditScene().AddMaterial(m);
+  }
+  void SetMaterial(uint32_t index, const Material& m) {
+    auto lock = Lock("set_material");
+    m_core.EditScene().SetMaterial(index, m);
+  }
 
   uint32_t AddMesh(const std::string& name, const py::buffer& positions, const py::buffer& triangles,
                    const py::object& materials, const py::object& cornerNormals) {
-    View pos = GetView(positions, "positions", true, 3);
-    View tri = GetView(triangles, "triangles", false, 3);
-    std::vector<Vec3> verts(pos.rows);
-    std::memcpy(verts.data(), pos.Data(), pos.rows * sizeof(Vec3));
-    const uint32_t* idx = static_cast<const uint32_t*>(tri.Data());
-    for (size_t i = 0; i < tri.rows * 3; ++i)
-      if (idx[i] >= pos.rows)
-        throw Error(fmt::format("mesh '{}': triangle {} uses vertex {} of {}", name, i / 3,
-                                static_cast<int32_t>(idx[i]), pos.rows));
-    const uint32_t* mats = nullptr;
-    View matView;
-    if (!materials.is_none()) {
-      matView = GetView(materials.cast<py::buffer>(), "materials", false, 1);
-      if (matView.rows != tri.rows)
-        throw Error(fmt::format("mesh '{}': {} material indices for {} triangles", name, matView.rows, tri.rows));
-      mats = static_cast<const uint32_t*>(matView.Data());
-      const uint32_t count = static_cast<uint32_t>(m_scene.Materials().size());
-      for (size_t i = 0; i < matView.rows; ++i)
-        if (mats[i] >= count)
-          throw Error(fmt::format("mesh '{}': triangle {} uses material {} of {}", name, i, mats[i], count));
-    }
+    auto lock = Lock("add_mesh");
+    Scene& scene = m_core.EditScene();
+    const MeshInput in = ReadMesh(name, positions, triangles, materials, cornerNormals,
+                                  static_cast<uint32_t>(scene.Materials().size()));
+    const int32_t normalBase = in.hasNormals ? static_cast<int32_t>(scene.AddNormals(in.normals)) : -1;
+    const uint32_t base = scene.AddVertices(Positions(in));
+    const uint32_t mesh = scene.AddMesh(name, MakeTriangles(in, base, normalBase));
+    m_ranges.resize(mesh + 1);
+    m_ranges[mesh] = Range{base, static_cast<uint32_t>(in.pos.rows), normalBase,
+                           static_cast<uint32_t>(in.normals.size())};
+    return mesh;
+  }
+
+  // New geometry for a mesh with the same triangle count (Scene::SetMeshTriangles
+  // cannot change it). Vertices and corner normals are overwritten in place
+  // when their count is unchanged; otherwise the new ones are appended and the
+  // old ones stay unused in the global buffers until clear() (counts'
+  // unused_vertices and unused_normals). Unchanged data is not written at all.
+  void ReplaceMesh(uint32_t mesh, const py::buffer& positions, const py::buffer& triangles,
+                   const py::object& materials, const py::object& cornerNormals) {
+    auto lock = Lock("replace_mesh");
+    Scene& scene = m_core.EditScene();
+    if (mesh >= scene.Meshes().size() || mesh >= m_ranges.size())
+      throw Error(fmt::format("unknown mesh {} (the scene has {} meshes)", mesh, scene.Meshes().size()));
+    const Mesh& m = scene.Meshes()[mesh];
+    const MeshInput in = ReadMesh(m.name, positions, triangles, materials, cornerNormals,
+                                  static_cast<uint32_t>(scene.Materials().size()));
+    if (in.tri.rows != m.triangleCount)
+      throw Error(fmt::format("replace_mesh: mesh '{}' has {} triangles, the new geometry {}: the core replaces "
+                              "triangles in place, so a different count needs clear() and the scene added again",
+                              m.name, m.triangleCount, in.tri.rows));
+    Range& r = m_ranges[mesh];
+    // Normals first: their base goes into the triangles.
     int32_t normalBase = -1;
-    if (!cornerNormals.is_none()) {
-      View nrm = GetView(cornerNormals.cast<py::buffer>(), "corner_normals", true, 3);
-      if (nrm.rows != tri.rows * 3)
-        throw Error(fmt::format("mesh '{}': {} corner normals for {} triangles (need 3 per triangle)", name,
-                                nrm.rows, tri.rows));
-      std::vector<Vec3> normals(nrm.rows);
-      std::memcpy(normals.data(), nrm.Data(), nrm.rows * sizeof(Vec3));
-      normalBase = static_cast<int32_t>(m_scene.AddNormals(normals));
-    }
-    const uint32_t base = m_scene.AddVertices(verts);
-    std::vector<Triangle> out(tri.rows);
-    for (size_t i = 0; i < tri.rows; ++i) {
-      Triangle& t = out[i];
-      for (int k = 0; k < 3; ++k) {
-        t.v[k] = base + idx[i * 3 + k];
-        t.n[k] = normalBase >= 0 ? normalBase + static_cast<int32_t>(i * 3 + k) : -1;
+    if (in.hasNormals) {
+      const bool same = r.firstNormal >= 0 && r.normalCount == in.normals.size() &&
+                        SameVec3(std::span(scene.Normals()).subspan(r.firstNormal, r.normalCount), in.normals);
+      if (same) {
+        normalBase = r.firstNormal;
+      } else if (r.firstNormal >= 0 && r.normalCount == in.normals.size()) {
+        scene.SetNormals(static_cast<uint32_t>(r.firstNormal), in.normals);
+        normalBase = r.firstNormal;
+      } else {
+        normalBase = static_cast<int32_t>(scene.AddNormals(in.normals));
+        m_unusedNormals += r.normalCount;
       }
-      t.material = mats ? mats[i] : 0u;
+    } else {
+      m_unusedNormals += r.normalCount;
     }
-    return m_scene.AddMesh(name, out);
+    if (normalBase != r.firstNormal) {
+      r.firstNormal = normalBase;
+      r.normalCount = static_cast<uint32_t>(in.normals.size());
+    }
+    const std::span<const Vec3> pos = Positions(in);
+    uint32_t base = r.firstVertex;
+    bool writeVertices = false;
+    if (pos.size() == r.vertexCount) {
+      writeVertices = !SameVec3(std::span(scene.Vertices()).subspan(r.firstVertex, r.vertexCount), pos);
+    } else {
+      m_unusedVertices += r.vertexCount;
+      base = scene.AddVertices(pos);
+      r.firstVertex = base;
+      r.vertexCount = static_cast<uint32_t>(pos.size());
+    }
+    const std::vector<Triangle> tris = MakeTriangles(in, base, normalBase);
+    const bool writeTriangles =
+        !SameTriangles(std::span(scene.Triangles()).subspan(m.firstTriangle, m.triangleCount), tris);
+    // The ranges are this mesh's alone (add_mesh appends them), so writing
+    // vertices in place changes no other mesh.
+    if (writeVertices) scene.SetVertices(base, pos);
+    if (writeTriangles) scene.SetMeshTriangles(mesh, tris);
   }
 
   uint32_t AddInstance(uint32_t mesh, const py::buffer& matrix, const std::string& name) {
-    View m = GetView(matrix, "matrix", true, 4);
-    if (m.rows != 4) throw Error(fmt::format("instance '{}': matrix must be 4x4 (got {} rows)", name, m.rows));
-    Mat4 t;
-    std::memcpy(t.m.data(), m.Data(), sizeof(float) * 16);
-    return m_scene.AddInstance(mesh, t, name);
+    const Mat4 t = ToMat4(matrix, "instance", name);
+    auto lock = Lock("add_instance");
+    return m_core.EditScene().AddInstance(mesh, t, name);
+  }
+  void SetInstanceTransform(uint32_t instance, const py::buffer& matrix) {
+    const Mat4 t = ToMat4(matrix, "instance", std::to_string(instance));
+    auto lock = Lock("set_instance_transform");
+    m_core.EditScene().SetInstanceTransform(instance, t);
   }
 
-  void AddLight(const Light& l) { m_scene.AddLight(l); }
-  void SetWorld(const std::vector<float>& c) { m_scene.SetWorldColor(ToVec3(c, "world colour")); }
-  const Scene& GetScene() const { return m_scene; }
+  void AddLight(const Light& l) {
+    auto lock = Lock("add_light");
+    m_core.EditScene().AddLight(l);
+  }
+  void SetLights(const std::vector<Light>& lights) {
+    auto lock = Lock("set_lights");
+    m_core.EditScene().SetLights(lights);
+  }
+  void ClearLights() {
+    auto lock = Lock("clear_lights");
+    m_core.EditScene().ClearLights();
+  }
+  void SetWorld(const std::vector<float>& c) {
+    const Vec3 color = ToVec3(c, "world colour");
+    auto lock = Lock("set_world");
+    m_core.EditScene().SetWorldColor(color);
+  }
+
+  py::dict Counts() {
+    auto lock = Lock("counts");
+    const SceneStats st = m_core.GetScene().Stats();
+    py::dict d;
+    d["vertices"] = st.vertices;
+    d["normals"] = st.normals;
+    d["triangles"] = st.triangles;
+    d["meshes"] = st.meshes;
+    d["instances"] = st.instances;
+    d["materials"] = st.materials;
+    d["lights"] = st.lights;
+    d["unused_vertices"] = m_unusedVertices;
+    d["unused_normals"] = m_unusedNormals;
+    return d;
+  }
+
+  py::dict Counters() {
+    auto lock = Lock("counters");
+    const SessionCounters c = m_core.Counters();
+    py::dict d;
+    d["renders"] = c.renders;
+    d["bottom_builds"] = c.bottomBuilds;
+    d["top_builds"] = c.topBuilds;
+    d["uploaded_geometry_bytes"] = c.uploaded.geometry;
+    d["uploaded_top_bytes"] = c.uploaded.top;
+    d["uploaded_material_bytes"] = c.uploaded.materials;
+    d["uploaded_light_bytes"] = c.uploaded.lights;
+    d["uploaded_bytes"] = c.uploaded.Total();
+    d["meshes_exported"] = c.meshesExported;
+    return d;
+  }
 
   RenderResult Render(const Camera& camera, const RenderSettings& settings, const py::object& progress) {
-    if (!IsOpen()) throw Error("no device is open (call open() first)");
-    ValidateSettings(settings);
-    (void)MakeDeviceCamera(camera, settings.width, settings.height);
+    auto lock = Lock("render");
+    m_core.EditScene().SetCamera(camera);
     Frame frame;
     std::unique_ptr<py::error_already_set> pending;
+    ProgressFn fn;
+    if (!progress.is_none()) {
+      // Called on this thread between launches: take the GIL, ask Python,
+      // and stop the render when the callback returns True or raises.
+      fn = [&](float fraction) {
+        if (pending) return;
+        py::gil_scoped_acquire acquire;
+        try {
+          if (progress(fraction).cast<bool>()) m_core.Cancel();
+        } catch (py::error_already_set& e) {
+          pending = std::make_unique<py::error_already_set>(std::move(e));
+          m_core.Cancel();
+        }
+      };
+    }
     {
       py::gil_scoped_release release;
-      SceneSnapshot snapshot = m_builder.Build(m_scene, settings.bvh, settings.spatialSplits);
-      ProgressFn fn;
-      if (!progress.is_none()) {
-        // Called on this thread between launches: take the GIL, ask Python,
-        // and stop the render when the callback returns True or raises.
-        fn = [&](float fraction) {
-          if (pending) return;
-          py::gil_scoped_acquire acquire;
-          try {
-            if (progress(fraction).cast<bool>()) m_renderer->Cancel();
-          } catch (py::error_already_set& e) {
-            pending = std::make_unique<py::error_already_set>(std::move(e));
-            m_renderer->Cancel();
-          }
-        };
-      }
-      frame = m_renderer->Render(snapshot, camera, settings, fn);
+      m_renderThread.store(std::this_thread::get_id());
+      m_rendering.store(true);
+      struct Leave {
+        PySession& s;
+        ~Leave() {
+          s.m_rendering.store(false);
+          s.m_renderThread.store(std::thread::id{});
+        }
+      } leave{*this};
+      m_core.Render(settings, frame, fn);
     }
     if (pending) throw std::move(*pending);
     RenderResult r;
     r.width = frame.width;
     r.height = frame.height;
     r.complete = frame.complete;
-    r.stats = m_renderer->LastStats();
+    r.stats = m_core.LastStats();
     const ssize_t h = frame.height, w = frame.width;
     r.rgba = std::make_shared<FloatImage>(std::move(frame.rgba), std::vector<ssize_t>{h, w, 4});
     if (!frame.depth.empty()) r.depth = std::make_shared<FloatImage>(std::move(frame.depth), std::vector<ssize_t>{h, w});
@@ -255,17 +458,40 @@ class Session {
     return r;
   }
 
-  void Cancel() {
-    std::lock_guard lock(m_cancelMutex);
-    if (m_renderer) m_renderer->Cancel();
-  }
+  // Any thread, any time, the progress callback included: takes no lock.
+  void Cancel() { m_core.Cancel(); }
 
  private:
-  Scene m_scene;
-  SnapshotBuilder m_builder;
-  std::unique_ptr<Renderer> m_renderer;
+  // Where add_mesh put a mesh's vertices and corner normals (-1: none).
+  struct Range {
+    uint32_t firstVertex = 0, vertexCount = 0;
+    int32_t firstNormal = -1;
+    uint32_t normalCount = 0;
+  };
+
+  // The layer's lock, held by every method but cancel(), renders included.
+  // It is waited for with the GIL released; a call from inside a render's
+  // progress callback is refused (as rg::Session refuses it) instead of
+  // waiting for itself.
+  std::unique_lock<std::mutex> Lock(const char* what) {
+    if (m_renderThread.load() == std::this_thread::get_id())
+      throw Error(fmt::format("Session.{} cannot be called from a render's progress callback", what));
+    std::unique_lock<std::mutex> lock(m_mutex, std::try_to_lock);
+    if (!lock.owns_lock()) {
+      py::gil_scoped_release release;
+      lock.lock();
+    }
+    return lock;
+  }
+
+  rg::Session m_core;
+  std::mutex m_mutex;
+  bool m_defaultLight = false;
+  std::atomic<std::thread::id> m_renderThread{};
+  std::atomic<bool> m_rendering{false};
   std::string m_spec;
-  std::mutex m_cancelMutex;
+  std::vector<Range> m_ranges;  // per mesh, since the last clear
+  uint64_t m_unusedVertices = 0, m_unusedNormals = 0;
 };
 
 py::dict DeviceDict(const DeviceInfo& d) {
@@ -414,39 +640,62 @@ PYBIND11_MODULE(_rendergirl, m) {
       .def_property_readonly("kernel_ms", [](const RenderResult& r) { return r.stats.kernelMs; })
       .def_property_readonly("primary_rays", [](const RenderResult& r) { return r.stats.primaryRays; });
 
-  py::class_<Session>(m, "Session", "One scene, its BVH cache and one OpenCL renderer.")
+  m.attr("MAX_DIMENSION") = RenderSettings::kMaxDimension;
+  m.attr("MAX_PIXELS") = RenderSettings::kMaxPixels;
+  m.attr("MAX_SPP") = RenderSettings::kMaxSpp;
+  m.attr("MAX_DEPTH") = kMaxDepth;
+
+  py::class_<PySession>(m, "Session",
+                      "One render session (rg::Session): the scene, its change-tracked snapshot and the renderer. "
+                      "A render rebuilds and uploads only what changed since the last one (see counters).")
       .def(py::init<>())
-      .def("open", &Session::Open, py::arg("device") = std::string(),
+      .def("open", &PySession::Open, py::arg("device") = std::string(),
            "Opens a device: '' (first GPU, else CPU), an index, 'gpu', 'cpu' or part of its name. "
            "Reopens only when the spec changes.")
-      .def_property_readonly("is_open", &Session::IsOpen)
-      .def_property_readonly("device", [](const Session& s) { return DeviceDict(s.Device()); })
-      .def("shutdown", &Session::Shutdown, "Releases every OpenCL object and the scene. Idempotent.")
-      .def("clear", &Session::Clear, "Empties the scene (the device stays open).")
-      .def("add_material", &Session::AddMaterial, py::arg("material"), "Returns the material's index.")
-      .def("add_mesh", &Session::AddMesh, py::arg("name"), py::arg("positions"), py::arg("triangles"),
+      .def_property_readonly("is_open", &PySession::IsOpen)
+      .def_property_readonly("device", [](PySession& s) { return DeviceDict(s.Device()); })
+      .def("shutdown", &PySession::Shutdown, "Releases every OpenCL object and the scene. Idempotent.")
+      .def("clear", &PySession::Clear, "Empties the scene (the device stays open).")
+      .def("add_material", &PySession::AddMaterial, py::arg("material"), "Returns the material's index.")
+      .def("set_material", &PySession::SetMaterial, py::arg("index"), py::arg("material"),
+           "Replaces a material in place; the next render uploads the material table only.")
+      .def("add_mesh", &PySession::AddMesh, py::arg("name"), py::arg("positions"), py::arg("triangles"),
            py::arg("materials") = py::none(), py::arg("corner_normals") = py::none(),
            "positions: float32 (n, 3); triangles: 32-bit ints (m, 3) indexing positions; materials: one "
            "material index per triangle; corner_normals: float32 (3m, 3). Returns the mesh index.")
-      .def("add_instance", &Session::AddInstance, py::arg("mesh"), py::arg("matrix"), py::arg("name") = std::string(),
+      .def("replace_mesh", &PySession::ReplaceMesh, py::arg("mesh"), py::arg("positions"), py::arg("triangles"),
+           py::arg("materials") = py::none(), py::arg("corner_normals") = py::none(),
+           "New geometry for a mesh, arguments as add_mesh's; the triangle count must stay the same (to change "
+           "it, clear() and add the scene again). Vertices of an unchanged count are overwritten in place; "
+           "others, and changed corner normals, are appended and the old ones left unused until clear() "
+           "(counts: unused_vertices, unused_normals). Unchanged data is not written.")
+      .def("add_instance", &PySession::AddInstance, py::arg("mesh"), py::arg("matrix"), py::arg("name") = std::string(),
            "matrix: float32 4x4 object-to-world, row-major. Returns the instance (object) index.")
-      .def("add_light", &Session::AddLight, py::arg("light"))
-      .def("set_world", &Session::SetWorld, py::arg("color"))
-      .def_property_readonly("counts",
-                             [](const Session& s) {
-                               SceneStats st = s.GetScene().Stats();
-                               py::dict d;
-                               d["vertices"] = st.vertices;
-                               d["normals"] = st.normals;
-                               d["triangles"] = st.triangles;
-                               d["meshes"] = st.meshes;
-                               d["instances"] = st.instances;
-                               d["materials"] = st.materials;
-                               d["lights"] = st.lights;
-                               return d;
-                             })
-      .def("render", &Session::Render, py::arg("camera"), py::arg("settings"), py::arg("progress") = py::none(),
-           "Renders with the GIL released. progress(fraction) is called between launches; returning True "
-           "(or raising) stops the render, which then returns what it finished with complete == False.")
-      .def("cancel", &Session::Cancel, "Asks a render in progress (on another thread) to stop.");
+      .def("set_instance_transform", &PySession::SetInstanceTransform, py::arg("instance"), py::arg("matrix"),
+           "Moves an instance (matrix as add_instance's); the next render rebuilds the top level only.")
+      .def("add_light", &PySession::AddLight, py::arg("light"))
+      .def("set_lights", &PySession::SetLights, py::arg("lights"),
+           "Replaces the whole light list (each light checked as add_light checks).")
+      .def("clear_lights", &PySession::ClearLights,
+           "Removes every light (renders are then lit by the world alone, or by the default light when "
+           "default_light is on).")
+      .def_property(
+          "default_light", [](const PySession& s) { return s.DefaultLight(); },
+          [](PySession& s, bool on) { s.SetDefaultLight(on); },
+          "Whether a scene without lights gets the console's default light (off: lit by the world alone, as in "
+          "Blender).")
+      .def("set_world", &PySession::SetWorld, py::arg("color"))
+      .def_property_readonly("counts", &PySession::Counts,
+                             "What the scene holds: vertices, normals, triangles, meshes, instances, materials, "
+                             "lights, and the unused_vertices and unused_normals replace_mesh left behind.")
+      .def_property_readonly("counters", &PySession::Counters,
+                             "What renders did since the session was made: renders, bottom_builds, top_builds, "
+                             "uploaded_geometry_bytes, uploaded_top_bytes, uploaded_material_bytes, "
+                             "uploaded_light_bytes, uploaded_bytes (their sum), meshes_exported.")
+      .def("render", &PySession::Render, py::arg("camera"), py::arg("settings"), py::arg("progress") = py::none(),
+           "Sets the scene's camera and renders with the GIL released. progress(fraction) is called between "
+           "launches; returning True (or raising) stops the render, which then returns what it finished with "
+           "complete == False. Another thread calling a method during a render waits for it (cancel() does not); "
+           "a call from inside progress raises Error.")
+      .def("cancel", &PySession::Cancel, "Asks a render in progress (on another thread) to stop.");
 }

@@ -13,7 +13,7 @@ set(RG_BPY_PYTHON "$ENV{HOME}/.cache/rendergirl/bpy-venv/bin/python" CACHE FILEP
     "Python 3.11 with the bpy wheel installed (scripts/install_deps.sh makes it)")
 
 set(cases default_cube instances camera_tilted_rolled camera_shifted camera_sensor_fit
-    light_point light_sun light_spot light_area materials smooth_normals animation cancel
+    light_point light_sun light_spot light_area materials smooth_normals animation incremental_export cancel
     engine_errors rerender_and_unregister error_path install_zip)
 set(run ${CMAKE_CURRENT_SOURCE_DIR}/run.py)
 set(zip ${CMAKE_CURRENT_BINARY_DIR}/rendergirl-addon.zip)

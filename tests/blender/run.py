@@ -325,6 +325,130 @@ def animation(args):
     check(xs[1] - xs[0] > 10, "the cube moves right between the frames, as keyed")
 
 
+def _counters_delta(after, before):
+    return {k: after[k] - before[k] for k in after}
+
+
+def _red_centroid(rgba):
+    rgb = rgba[..., :3]
+    red = (rgb[..., 0] > 0.05) & (rgb[..., 0] > 3.0 * rgb[..., 1]) & (rgb[..., 0] > 3.0 * rgb[..., 2])
+    ys, xs = np.nonzero(red)
+    return (xs.mean() if xs.size else float("nan")), red
+
+
+@case
+def incremental_export(args):
+    """Re-renders send only what changed: an unchanged F12 exports no mesh and
+    builds nothing; an animation moving one object moves one instance and
+    rebuilds the top level only; edits fall back as documented."""
+    from rendergirl import engine, export, native
+    sc = h.reset_scene()
+    # The fast array reads (types as Blender stores them, 4.1+ attributes) against
+    # the plain per-triangle ones, on quads and triangles with mixed materials and shading.
+    bpy.ops.mesh.primitive_uv_sphere_add(segments=12, ring_count=6)
+    probe = bpy.context.object
+    for i, poly in enumerate(probe.data.polygons):
+        poly.material_index = i % 3
+        poly.use_smooth = i % 2 == 0
+    probe.data.update()
+    m = probe.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+    m.calc_loop_triangles()
+    pos, tris, mats, smooth = export._mesh_arrays(m)
+    nt = len(m.loop_triangles)
+    want = {k: np.empty(nt * n, dtype=t) for k, n, t in (("vertices", 3, np.int32), ("material_index", 1, np.int32),
+                                                         ("use_smooth", 1, bool))}
+    for k, a in want.items():
+        m.loop_triangles.foreach_get(k, a)
+    check(np.array_equal(tris.reshape(-1), want["vertices"]) and np.array_equal(mats, want["material_index"]) and
+          np.array_equal(smooth, want["use_smooth"]) and 0 < smooth.sum() < nt and mats.max() == 2,
+          "the export's array reads give the loop triangles' vertices, materials and smooth flags (%d triangles)" % nt)
+    bpy.data.objects.remove(probe)
+    # Built in Python: a floor from from_pydata, the default cube, a red ball that moves.
+    floor_mesh = bpy.data.meshes.new("Floor")
+    floor_mesh.from_pydata([(-6, -6, -1), (6, -6, -1), (6, 6, -1), (-6, 6, -1)], [], [(0, 1, 2, 3)])
+    floor = bpy.data.objects.new("Floor", floor_mesh)
+    sc.collection.objects.link(floor)
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=3, radius=0.6, location=(-2.0, -2.0, 1.0))
+    ball = bpy.context.object
+    red = bpy.data.materials.new("Red")
+    red.use_nodes = False
+    red.diffuse_color = (0.9, 0.0, 0.0, 1.0)
+    red.roughness = 1.0
+    ball.data.materials.append(red)
+    for f, x in ((1, -2.0), (2, -0.5), (3, 1.0), (4, 2.5)):
+        ball.location.x = x
+        ball.keyframe_insert("location", frame=f)
+    sc.frame_set(1)
+
+    first = h.render_rendergirl(sc, args.work, "incremental_1")
+    session = native.get_session()
+    c1 = session.counters
+    print("  first render: %s" % c1)
+    check(engine.last_export["full"] and c1["meshes_exported"] >= 3 and c1["bottom_builds"] >= 3 and
+          c1["uploaded_geometry_bytes"] > 0, "the first render exports every mesh and builds their levels")
+    second = h.render_rendergirl(sc, args.work, "incremental_2")
+    d = _counters_delta(session.counters, c1)
+    print("  unchanged re-render: %s, export %s" % (d, engine.last_export))
+    check(d["renders"] == 1 and d["meshes_exported"] == 0 and d["bottom_builds"] == 0 and d["top_builds"] == 0 and
+          d["uploaded_geometry_bytes"] == 0 and d["uploaded_bytes"] == 0,
+          "an unchanged re-render exports no mesh, builds nothing and uploads nothing")
+    check(not engine.last_export["full"] and engine.last_export["meshes_sent"] == 0 and engine.last_export["moved"] == 0,
+          "the engine's export sent nothing")
+    check(np.array_equal(first["rgba"], second["rgba"]), "and the image is the same")
+
+    xs = [_red_centroid(first["rgba"])[0]]
+    previous = first
+    for f in (2, 3, 4):
+        sc.frame_set(f)
+        before = session.counters
+        img = h.render_rendergirl(sc, args.work, "incremental_frame%d" % f)
+        d = _counters_delta(session.counters, before)
+        print("  frame %d: %s, export %s" % (f, d, engine.last_export))
+        check(d["meshes_exported"] == 0 and d["bottom_builds"] == 0 and d["top_builds"] == 1 and
+              d["uploaded_geometry_bytes"] == 0 and d["uploaded_top_bytes"] > 0,
+              "frame %d: no mesh exported, no bottom level built, the top level rebuilt" % f)
+        check(not engine.last_export["full"] and engine.last_export["moved"] == 1, "frame %d: one instance moved" % f)
+        x, mask = _red_centroid(img["rgba"])
+        _, mask_before = _red_centroid(previous["rgba"])
+        changed = np.abs(img["rgba"] - previous["rgba"]).max(axis=-1) > 1e-3
+        swept = mask ^ mask_before  # where the ball left or arrived
+        print("  frame %d: ball centroid x %.1f px; %d px changed, %d of the %d the ball left or arrived at"
+              % (f, x, changed.sum(), (changed & swept).sum(), swept.sum()))
+        check(x - xs[-1] > 8.0, "frame %d: the ball moved right in the image (%.1f -> %.1f px)" % (f, xs[-1], x))
+        check(swept.sum() > 50 and (changed & swept).sum() >= 0.99 * swept.sum(),
+              "frame %d: the image changed where the ball left and where it arrived" % f)
+        xs.append(x)
+        previous = img
+
+    # A material edit: the material table only.
+    before = session.counters
+    red.diffuse_color = (0.0, 0.0, 0.9, 1.0)
+    img = h.render_rendergirl(sc, args.work, "incremental_material")
+    d = _counters_delta(session.counters, before)
+    print("  material edit: %s" % d)
+    check(d["uploaded_material_bytes"] > 0 and d["uploaded_geometry_bytes"] == 0 and d["uploaded_top_bytes"] == 0 and
+          d["meshes_exported"] == 0 and d["bottom_builds"] == 0, "a material edit uploads the material table only")
+    check(np.isnan(_red_centroid(img["rgba"])[0]), "and the ball is no longer red")
+
+    # A mesh edit of the same triangle count: that mesh alone, replaced in place.
+    before = session.counters
+    floor_mesh.vertices[0].co.z = -1.5
+    floor_mesh.update()
+    h.render_rendergirl(sc, args.work, "incremental_mesh_edit")
+    d = _counters_delta(session.counters, before)
+    print("  mesh edit: %s, export %s" % (d, engine.last_export))
+    check(d["meshes_exported"] == 1 and d["bottom_builds"] == 1 and not engine.last_export["full"],
+          "a mesh edit that keeps its triangle count sends and rebuilds that mesh alone")
+
+    # A structural change (an object added) falls back to a full export.
+    counts = session.counts
+    bpy.ops.mesh.primitive_cube_add(size=0.5, location=(0, -3, 0))
+    h.render_rendergirl(sc, args.work, "incremental_added")
+    check(engine.last_export["full"] and session.counts["instances"] == counts["instances"] + 1,
+          "an added object clears and exports everything (%d -> %d instances)"
+          % (counts["instances"], session.counts["instances"]))
+
+
 @case
 def cancel(args):
     sc = h.reset_scene()
@@ -402,7 +526,7 @@ def rerender_and_unregister(args):
     sc.render.filepath = os.path.join(args.work, "rerender.png")
     sizes = []
     for i in range(12):
-        bpy.data.objects["Cube"].location.x = 0.1 * i  # a change each time: new export, new upload
+        bpy.data.objects["Cube"].location.x = 0.1 * i  # a change each time: a moved instance, a new top level
         bpy.ops.render.render(write_still=False)
         sizes.append(rss_mib())
     print("  RSS after renders 3, 6, 12: %.1f, %.1f, %.1f MiB" % (sizes[2], sizes[5], sizes[11]))

@@ -113,6 +113,8 @@ class Scene {
   uint32_t AddMesh(const std::string& name, std::span<const Triangle> triangles);
   /// Replaces a mesh's triangles in place (same count) and bumps its version.
   void SetMeshTriangles(uint32_t mesh, std::span<const Triangle> triangles);
+  /// Overwrites global normals [first, first + n) (shading only: no BVH is rebuilt).
+  void SetNormals(uint32_t first, std::span<const Vec3> normals);
   /// Overwrites global vertices [first, first + n) and bumps the version of
   /// every mesh that uses one of them.
   void SetVertices(uint32_t first, std::span<const Vec3> positions);

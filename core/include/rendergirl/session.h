@@ -9,6 +9,7 @@
 #include <rendergirl/settings.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,9 +43,9 @@ struct SessionCounters {
 /// Threads: Cancel() and Progress() may be called from any thread at any
 /// time. Every other method takes the session's lock, so a method called
 /// while a render runs on another thread waits for it (Shutdown(), Open() and
-/// LoadObj() cancel it first). A method called from inside a render's progress
-/// callback, on the render's own thread, throws rg::Error instead of waiting
-/// for itself.
+/// LoadObj() cancel it first). Any of them called from inside a render's
+/// progress callback, on the render's own thread, throws rg::Error instead of
+/// waiting for itself.
 class Session {
  public:
   Session();
@@ -75,8 +76,12 @@ class Session {
   /// The scene, for reading.
   const Scene& GetScene() const;
   /// The scene, for edits; its versions tell the next render what changed.
-  /// Do not keep the reference across LoadObj() or ClearScene().
+  /// Do not keep the reference across LoadObj() or ClearScene(), and do not
+  /// use it while another thread may render: Edit() is for that.
   Scene& EditScene();
+  /// Runs `edit` on the scene under the session's lock, so it waits for a
+  /// render running on another thread instead of racing it.
+  void Edit(const std::function<void(Scene&)>& edit);
   /// Replaces the scene with an OBJ file's contents; a load that throws
   /// leaves the previous scene as it was.
   ObjLoadReport LoadObj(const std::string& path);
@@ -87,8 +92,13 @@ class Session {
   Camera FrameScene(float fovYDeg, float aspect) const;
   /// The camera a render with `settings` uses: the scene's, else FrameScene(45, aspect).
   Camera RenderCamera(const RenderSettings& settings) const;
-  /// The lights a render from `camera` uses: the scene's, else one DefaultLight.
+  /// The lights a render from `camera` uses: the scene's, else one
+  /// DefaultLight (none when SetDefaultLight(false)).
   std::vector<Light> RenderLights(const Camera& camera) const;
+  /// Whether a scene without lights gets the default light (the default: yes,
+  /// as the console and the desktop app want). Blender's scenes turn it off:
+  /// a Blender scene without lights is lit by its world only, as in Cycles.
+  void SetDefaultLight(bool on);
 
   /// Brings the snapshot up to date for `settings` (building what changed)
   /// without rendering; returns the BVH figures (stats of this call's work).

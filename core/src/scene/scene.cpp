@@ -144,6 +144,15 @@ void Scene::SetMeshTriangles(uint32_t mesh, std::span<const Triangle> triangles)
   ++m_meshWrites;
 }
 
+void Scene::SetNormals(uint32_t first, std::span<const Vec3> normals) {
+  if (first > m_normals.size() || normals.size() > m_normals.size() - first)
+    throw Error(fmt::format("normals [{}, {}) are out of range (the scene has {} normals)", first,
+                            static_cast<uint64_t>(first) + normals.size(), m_normals.size()));
+  if (normals.empty()) return;
+  std::copy(normals.begin(), normals.end(), m_normals.begin() + first);
+  m_versions.geometry = NextId();
+}
+
 void Scene::SetVertices(uint32_t first, std::span<const Vec3> positions) {
   if (first > m_vertices.size() || positions.size() > m_vertices.size() - first)
     throw Error(fmt::format("vertices [{}, {}) are out of range (the scene has {} vertices)", first,
