@@ -17,10 +17,10 @@
 #define RG_CONSTANT __constant
 #define RG_INLINE inline
 /* The traversal's inner helpers (the triangle test, the wide node test and
- * walk). PoCL left them as calls, passing the ray and the results through the
- * stack at every node and triangle; CPU devices get them inlined
- * (RG_FORCE_INLINE, set with RG_FAST_MINMAX): Sponza primary rays 9.5% faster
- * in the wide mode and 4.4% in the ordered one. GPU compilers inline them anyway. */
+ * walk). PoCL leaves them as calls, passing the ray and the results through
+ * the stack at every node and triangle, so CPU devices get them inlined
+ * (RG_FORCE_INLINE, set with RG_FAST_MINMAX; the gain is in docs/KERNELS.md).
+ * GPU compilers inline them anyway. */
 #ifdef RG_FORCE_INLINE
 #define RG_HOT inline __attribute__((always_inline))
 #else
