@@ -35,11 +35,6 @@
   shade.has_normals = (has_normals);                                                                   \
   shade.world = (float3)((p).world_r, (p).world_g, (p).world_b)
 
-/* One-dimensional launches in 8 x 8 pixel tiles: work-groups of 64 adjacent
- * pixels keep neighbouring rays together (coherent on GPUs), and PoCL
- * vectorises one-dimensional work-groups better than two-dimensional ones. */
-#define RG_TILE 8u
-
 inline int rg_tile_pixel(uint gid, uint width, uint rows, uint *x, uint *row) {
   uint tiles_x = (width + RG_TILE - 1u) / RG_TILE;
   uint tile = gid / (RG_TILE * RG_TILE), lane = gid % (RG_TILE * RG_TILE);
@@ -104,13 +99,6 @@ __kernel void rg_trace_rays(RgRenderParams p, RG_SCENE_ARGS, __global const RgRa
   hits[i] = rg_trace(&scene, (float3)(r.ox, r.oy, r.oz), (float3)(r.dx, r.dy, r.dz), r.tmin, r.tmax, (int)any_hit);
 }
 
-/* Divides the accumulated samples by their count in place (inv = 1 / count,
- * computed on the host): the same multiply the host would do, so the frame is
- * the same bits, and the host reads back a finished image. */
-__kernel void rg_resolve(__global float4 *accum, float inv, uint count) {
-  uint i = get_global_id(0);
-  if (i < count) accum[i] *= inv;
-}
 
 /* Sizes and offsets of the shared structs as this device lays them out. */
 __kernel void rg_probe(__global uint *out) {

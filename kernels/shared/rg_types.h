@@ -9,6 +9,11 @@
 
 #define RG_INVALID_ID 0xFFFFFFFFu
 #define RG_MAX_DEPTH_LIMIT 8
+/* Pixel launches are one-dimensional, in RG_TILE x RG_TILE tiles (the host
+ * sizes them, rg_tile_pixel in kernels/rg_render.cl maps them): work-groups of
+ * adjacent pixels keep neighbouring rays together (coherent on GPUs), and PoCL
+ * vectorises one-dimensional work-groups better than two-dimensional ones. */
+#define RG_TILE 8u
 
 /* Leaf payload of a bottom-level node: first triangle << RG_LEAF_COUNT_BITS | count. */
 #define RG_LEAF_COUNT_BITS 4

@@ -45,15 +45,7 @@ std::vector<RgRay> CameraRays(const Camera& camera, uint32_t width, uint32_t hei
 Frame CpuRender(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings) {
   ValidateSettings(settings);
   HostViews v = MakeViews(snapshot);
-  RgRenderParams p{};
-  p.camera = MakeDeviceCamera(camera, settings.width, settings.height);
-  p.spp = settings.spp;
-  p.max_depth = settings.maxDepth;
-  p.light_count = v.shade.light_count;
-  p.bvh_mode = v.scene.mode;
-  p.top_node_count = v.scene.top_count;
-  p.instance_count = static_cast<rg_uint>(snapshot.instances.size());
-  p.seed = 0x5EEDu;
+  const RgRenderParams p = MakeRenderParams(snapshot, MakeDeviceCamera(camera, settings.width, settings.height), settings);
   Frame f;
   f.width = settings.width;
   f.height = settings.height;

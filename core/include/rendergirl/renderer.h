@@ -90,6 +90,8 @@ class Renderer {
   void Cancel();
   /// Forgets a Cancel() that no render has consumed yet.
   void ResetCancel();
+  /// True while a Cancel() waits to be consumed by a render.
+  bool CancelRequested() const;
   /// Figures of the last Render().
   const RenderStats& LastStats() const;
   /// Runs the layout probe kernel: sizeof of each shared struct on the device,
@@ -97,10 +99,8 @@ class Renderer {
   std::vector<uint32_t> ProbeLayout();
 
  private:
-  Frame RenderSeveral(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
-                      const ProgressFn& progress);
-  Frame RenderOne(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
-                  const ProgressFn& progress, Frame* reuse);
+  void RenderBands(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings, Frame& frame,
+                   const ProgressFn& progress);
   void TraceOnFirst(const SceneSnapshot& snapshot, std::span<const RgRay> rays, std::vector<RgHit>& hits,
                     bool anyHit);
   struct Impl;

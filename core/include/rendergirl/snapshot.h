@@ -112,6 +112,11 @@ RgLight ToDeviceLight(const Light& l);
 /// Precomputes the device camera for an image size; throws rg::Error when the
 /// camera is degenerate (position == target, up parallel to the view, fov out of (0, 180)).
 RgCamera MakeDeviceCamera(const Camera& camera, uint32_t width, uint32_t height);
+/// The kernels' parameters for rendering `snapshot` through `camera` (from
+/// MakeDeviceCamera) with `settings`, the whole frame from sample 0: the one
+/// place the host fills them, for the renderer and for the CPU run of the
+/// kernel headers in tests.
+RgRenderParams MakeRenderParams(const SceneSnapshot& snapshot, const RgCamera& camera, const RenderSettings& settings);
 /// The one-sample rays of an image, row-major from the top row, through the
 /// pixel centres exactly as the kernels make them (tests, benchmarks, tools).
 std::vector<RgRay> PixelCentreRays(const Camera& camera, uint32_t width, uint32_t height);

@@ -94,6 +94,29 @@ RgCamera MakeDeviceCamera(const Camera& c, uint32_t width, uint32_t height) {
   return d;
 }
 
+RgRenderParams MakeRenderParams(const SceneSnapshot& s, const RgCamera& camera, const RenderSettings& settings) {
+  RgRenderParams p{};
+  p.camera = camera;
+  p.y0 = 0;
+  p.rows = camera.height;
+  p.sample = 0;
+  p.spp = settings.spp;
+  p.max_depth = settings.maxDepth;
+  p.light_count = static_cast<rg_uint>(s.lights.size());
+  p.bvh_mode = s.KernelMode();
+  p.aov_flags = settings.aovs;
+  p.count_rays = settings.countRays ? 1u : 0u;
+  p.top_node_count = s.TopCount();
+  p.instance_count = static_cast<rg_uint>(s.instances.size());
+  p.seed = 0x5EEDu;
+  p.world_r = s.world.x;
+  p.world_g = s.world.y;
+  p.world_b = s.world.z;
+  p.top_cond = s.topCond;
+  p.top_extent = s.topExtent;
+  return p;
+}
+
 void ValidateCamera(const Camera& camera, uint32_t width, uint32_t height) {
   (void)MakeDeviceCamera(camera, width, height);
 }

@@ -31,10 +31,8 @@ double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-// Launches are sized to take about this long, so progress is smooth, a cancel
-// lands within ~100 ms and no launch comes near a GPU watchdog.
-constexpr double kTargetLaunchMs = BandQueue::kTargetLaunchMs;
-constexpr size_t kTile = 8;  // RG_TILE of kernels/rg_render.cl
+// Pixel launches come in tiles of RG_TILE x RG_TILE (kernels/shared/rg_types.h).
+constexpr size_t kTile = RG_TILE;
 
 size_t RoundUp(size_t v, size_t m) { return (v + m - 1) / m * m; }
 
@@ -143,17 +141,15 @@ struct DeviceSlot {
     cl::Kernel render, aov, traceCamera, traceRays;
   };
   std::vector<std::unique_ptr<Kernels>> programs;  // programs[0]: the one Open builds
-  cl::Kernel probe, resolve;                       // from programs[0]
+  cl::Kernel probe;                                // from programs[0]
 
   bool fromCache = false;
   uint64_t memoryLimit = 0;  // SetMemoryLimit; 0 = as reported
 
   struct SceneBuffers {
     cl::Memory top, bottom, tris, meshes, instances, faces, normals, materials, lights;
-    uint32_t topCount = 0, lightCount = 0, instanceCount = 0, hasNormals = 0;
-    float topCond = 0.0f, topExtent = 0.0f;
-    uint32_t mode = RG_BVH_SAH;
-    Vec3 world;
+    uint32_t hasNormals = 0;
+    uint32_t mode = RG_BVH_SAH;  // the kernel mode of the uploaded geometry, which picks the program
     GroupKeys keys;  // of what the buffers hold (0: nothing uploaded)
     bool valid = false;
   } scene;
@@ -287,10 +283,6 @@ struct DeviceSlot {
       scene.top = s.topPairs.empty() ? Upload(s.topNodes) : Upload(s.topPairs);
       scene.instances = Upload(s.instances);
       now.top = bytesOf(s.topPairs) + bytesOf(s.topNodes) + bytesOf(s.instances);
-      scene.topCount = s.TopCount();
-      scene.instanceCount = static_cast<uint32_t>(s.instances.size());
-      scene.topCond = s.topCond;
-      scene.topExtent = s.topExtent;
       scene.keys.top = keys.top;
     }
     if (scene.keys.materials != keys.materials) {
@@ -301,10 +293,8 @@ struct DeviceSlot {
     if (scene.keys.lights != keys.lights) {
       scene.lights = Upload(s.lights);
       now.lights = bytesOf(s.lights);
-      scene.lightCount = static_cast<uint32_t>(s.lights.size());
       scene.keys.lights = keys.lights;
     }
-    scene.world = s.world;
     scene.valid = true;
     sent += now;
     if (now.Total() == 0) return 0.0;
@@ -312,28 +302,6 @@ struct DeviceSlot {
     LogInfo("uploaded {} to {} in {:.1f} ms (geometry {}, top level {}, materials {}, lights {})", MiB(now.Total()),
             info.name, ms, MiB(now.geometry), MiB(now.top), MiB(now.materials), MiB(now.lights));
     return ms;
-  }
-
-  RgRenderParams BaseParams(const RgCamera& camera, const RenderSettings& settings) const {
-    RgRenderParams p{};
-    p.camera = camera;
-    p.y0 = 0;
-    p.rows = camera.height;
-    p.sample = 0;
-    p.spp = settings.spp;
-    p.max_depth = settings.maxDepth;
-    p.light_count = scene.lightCount;
-    p.bvh_mode = scene.mode;
-    p.aov_flags = settings.aovs;
-    p.top_node_count = scene.topCount;
-    p.instance_count = scene.instanceCount;
-    p.seed = 0x5EEDu;
-    p.world_r = scene.world.x;
-    p.world_g = scene.world.y;
-    p.world_b = scene.world.z;
-    p.top_cond = scene.topCond;
-    p.top_extent = scene.topExtent;
-    return p;
   }
 
   template <typename T>
@@ -430,7 +398,6 @@ struct DeviceSlot {
     // options (the wide mode on NVIDIA) compiles its own on first use (K()).
     Kernels& first = BuildKernels(KernelBuildOptions(info, RG_BVH_SAH));
     probe = MakeKernel(first.program, "rg_probe");
-    resolve = MakeKernel(first.program, "rg_resolve");
   }
 };
 
@@ -574,192 +541,39 @@ void Renderer::Cancel() { m_impl->cancel.store(true); }
 
 void Renderer::ResetCancel() { m_impl->cancel.store(false); }
 
+bool Renderer::CancelRequested() const { return m_impl->cancel.load(); }
+
 const RenderStats& Renderer::LastStats() const { return m_impl->stats; }
 
 Frame Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                        const ProgressFn& progress) {
-  return RenderOne(snapshot, camera, settings, progress, nullptr);
+  Frame frame;
+  Render(snapshot, camera, settings, frame, progress);
+  return frame;
 }
 
 void Renderer::Render(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
                       Frame& frame, const ProgressFn& progress) {
-  Frame reuse = std::move(frame);
-  frame = Frame{};
-  frame = RenderOne(snapshot, camera, settings, progress, &reuse);
+  try {
+    RenderBands(snapshot, camera, settings, frame, progress);
+  } catch (...) {
+    frame = Frame{};
+    throw;
+  }
 }
 
-Frame Renderer::RenderOne(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
-                          const ProgressFn& progress, Frame* reuse) {
-  return ReleaseOnDeviceError(*this, [&]() -> Frame {
-    if (m_impl->slots.size() > 1) return RenderSeveral(snapshot, camera, settings, progress);
-    ValidateSettings(settings);
-    RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
-    Impl& impl = *m_impl;
-    DeviceSlot& d = impl.First();
-    RenderStats& stats = impl.stats;
-    const CancelScope cancelScope{impl.cancel};
-    auto start = Clock::now();
-    stats = RenderStats{};
-
-    const uint32_t w = settings.width, h = settings.height;
-    const size_t pixels = static_cast<size_t>(w) * h;
-    const bool wantAov = settings.aovs != kAovNone;
-    uint64_t frameBytes = pixels * 16 + (wantAov ? pixels * (4 + 16 + 4 + 4) : 0);
-    stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16, stats.uploaded);
-    DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
-
-    cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
-    d.Fill(accum.Get(), pixels * 16);
-    cl::Memory counters = d.CreateBuffer(CL_MEM_READ_WRITE, 16);
-    d.Fill(counters.Get(), 16);
-    RgRenderParams params = d.BaseParams(cam, settings);
-    params.count_rays = settings.countRays ? 1u : 0u;
-    uint64_t counted[3] = {0, 0, 0};
-
-    Frame frame;
-    if (reuse) {  // the caller's buffers: resize() below keeps their pages when the size is unchanged
-      frame.rgba = std::move(reuse->rgba);
-      if (settings.aovs & kAovDepth) frame.depth = std::move(reuse->depth);
-      if (settings.aovs & kAovNormal) frame.normal = std::move(reuse->normal);
-      if (settings.aovs & kAovObject) frame.object = std::move(reuse->object);
-      if (settings.aovs & kAovTriangle) frame.triangle = std::move(reuse->triangle);
-    }
-    frame.width = w;
-    frame.height = h;
-    std::vector<uint32_t> rowSamples(h, 0);
-    const double totalWork = static_cast<double>(pixels) * settings.spp + (wantAov ? static_cast<double>(pixels) : 0.0);
-    double doneWork = 0.0;
-    auto report = [&] {
-      if (progress) progress(static_cast<float>(std::min(1.0, doneWork / totalWork)));
-    };
-
-    // Rows per launch adapt to the measured speed; start with ~16k pixels.
-    double rows = std::clamp(16384.0 / w, 1.0, static_cast<double>(h));
-    auto nextRows = [&](double ms, uint32_t launched) {
-      if (ms > 0.05) rows = std::clamp(launched * kTargetLaunchMs / ms, std::max(1.0, rows / 4), rows * 4);
-      else rows = rows * 4;
-      rows = std::clamp(rows, 1.0, static_cast<double>(h));
-    };
-    auto runBand = [&](cl_kernel k, uint32_t y0, uint32_t n) {
-      params.y0 = y0;
-      params.rows = n;
-      d.SetArg(k, 0, params);
-      auto t0 = Clock::now();
-      double kms = d.LaunchPixels(k, w, n);
-      stats.kernelMs += kms;
-      stats.launches++;
-      double wall = MsSince(t0);
-      stats.launchMs += wall;
-      nextRows(wall, n);
-    };
-
-    bool cancelled = false;
-    if (wantAov) {
-      cl::Memory depth = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
-      cl::Memory normal = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 16);
-      cl::Memory object = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
-      cl::Memory triangle = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
-      cl_uint arg = d.SetSceneArgs(kern.aov.Get(), params, true);
-      for (cl_mem m : {depth.Get(), normal.Get(), object.Get(), triangle.Get()}) d.SetArg(kern.aov.Get(), arg++, m);
-      for (uint32_t y0 = 0; y0 < h && !cancelled;) {
-        uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
-        runBand(kern.aov.Get(), y0, n);
-        y0 += n;
-        doneWork += static_cast<double>(n) * w;
-        report();
-        cancelled = impl.cancel.load();
-      }
-      std::vector<float> n4(pixels * 4);
-      frame.depth.resize(pixels);
-      frame.object.resize(pixels);
-      frame.triangle.resize(pixels);
-      d.Read(depth.Get(), pixels * 4, frame.depth.data());
-      d.Read(normal.Get(), pixels * 16, n4.data());
-      d.Read(object.Get(), pixels * 4, frame.object.data());
-      d.Read(triangle.Get(), pixels * 4, frame.triangle.data());
-      if (settings.aovs & kAovNormal) {
-        frame.normal.resize(pixels * 3);
-        for (size_t i = 0; i < pixels; ++i)
-          for (int c = 0; c < 3; ++c) frame.normal[i * 3 + c] = n4[i * 4 + c];
-      }
-      if (!(settings.aovs & kAovDepth)) frame.depth.clear();
-      if (!(settings.aovs & kAovObject)) frame.object.clear();
-      if (!(settings.aovs & kAovTriangle)) frame.triangle.clear();
-    }
-
-    cl_uint arg = d.SetSceneArgs(kern.render.Get(), params, true);
-    cl_mem accumMem = accum.Get(), counterMem = counters.Get();
-    d.SetArg(kern.render.Get(), arg++, accumMem);
-    d.SetArg(kern.render.Get(), arg, counterMem);
-    for (uint32_t s = 0; s < settings.spp && !cancelled; ++s) {
-      params.sample = s;
-      for (uint32_t y0 = 0; y0 < h && !cancelled;) {
-        uint32_t n = std::min<uint32_t>(h - y0, static_cast<uint32_t>(rows));
-        runBand(kern.render.Get(), y0, n);
-        if (settings.countRays) {  // per launch, so 32-bit device counters never wrap
-          uint32_t c[4] = {0, 0, 0, 0};
-          d.Read(counterMem, 16, c);
-          for (int k = 0; k < 3; ++k) counted[k] += c[k];
-          d.Fill(counterMem, 16);
-        }
-        for (uint32_t y = y0; y < y0 + n; ++y) rowSamples[y]++;
-        y0 += n;
-        doneWork += static_cast<double>(n) * w;
-        report();
-        cancelled = impl.cancel.load();
-      }
-    }
-    TallyRays(stats, rowSamples, w, counted, settings.countRays);
-
-    auto readStart = Clock::now();
-    // Every row has the same samples unless the render was cancelled: the
-    // device divides then, and the host only copies.
-    const bool uniform = rowSamples[0] > 0 && std::all_of(rowSamples.begin(), rowSamples.end(),
-                                                          [&](uint32_t n) { return n == rowSamples[0]; });
-    if (uniform) {
-      const float inv = 1.0f / static_cast<float>(rowSamples[0]);
-      const cl_uint count = static_cast<cl_uint>(pixels);
-      d.SetArg(d.resolve.Get(), 0, accumMem);
-      d.SetArg(d.resolve.Get(), 1, inv);
-      d.SetArg(d.resolve.Get(), 2, count);
-      d.Launch1D(d.resolve.Get(), pixels);
-    }
-    frame.rgba.resize(pixels * 4);
-    d.Read(accumMem, pixels * 16, frame.rgba.data());
-    if (!uniform) {  // a cancelled render: each row by the samples it received
-      for (uint32_t y = 0; y < h; ++y) {
-        float inv = rowSamples[y] ? 1.0f / static_cast<float>(rowSamples[y]) : 0.0f;
-        float* row = frame.rgba.data() + static_cast<size_t>(y) * w * 4;
-        for (size_t i = 0; i < static_cast<size_t>(w) * 4; ++i) row[i] *= inv;
-      }
-    }
-    stats.readbackMs = MsSince(readStart);
-    frame.complete = !cancelled;
-    stats.totalMs = MsSince(start);
-    DeviceRenderStats one;
-    one.name = d.info.name;
-    for (uint32_t y = 0; y < h; ++y) one.rows += rowSamples[y] == settings.spp ? 1u : 0u;
-    one.samples = stats.primaryRays;
-    one.bands = stats.launches;
-    one.kernelMs = stats.kernelMs;
-    one.busyMs = stats.launchMs;
-    one.uploadMs = stats.uploadMs;
-    stats.devices.push_back(std::move(one));
-    if (cancelled) LogInfo("render cancelled after {} of {} samples", stats.primaryRays, pixels * settings.spp);
-    return frame;
-  });
-}
-
-// Several devices: one thread per device takes bands of rows from a shared
-// queue and renders every sample of a band before the next, so each pixel's
-// samples add up in the same order as on one device and the image does not
-// depend on the split. Each device accumulates into its own full-frame buffer
-// (the kernels index the frame) and reads back only the rows of its bands.
-Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
-                              const ProgressFn& progress) {
+// The one render loop, over one device or several: one thread per device
+// takes bands of rows from a shared queue and renders every sample of a band
+// before the next, so each pixel's samples add up in the same order whatever
+// the split and the image does not depend on it. Each device accumulates into
+// its own full-frame buffer (the kernels index the frame) and reads back only
+// the rows of its bands. One device is the case N = 1.
+void Renderer::RenderBands(const SceneSnapshot& snapshot, const Camera& camera, const RenderSettings& settings,
+                           Frame& frame, const ProgressFn& progress) {
   ValidateSettings(settings);
   RgCamera cam = MakeDeviceCamera(camera, settings.width, settings.height);
   Impl& impl = *m_impl;
+  if (impl.slots.empty()) throw Error("no OpenCL device is open");
   const CancelScope cancelScope{impl.cancel};
   auto start = Clock::now();
   impl.stats = RenderStats{};
@@ -798,18 +612,28 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
     split = DeviceSplit{};
   }
 
-  Frame frame;
-  frame.width = w;
-  frame.height = h;
-  frame.rgba.assign(pixels * 4, 0.0f);
-  if (settings.aovs & kAovDepth) frame.depth.assign(pixels, 0.0f);
-  if (settings.aovs & kAovNormal) frame.normal.assign(pixels * 3, 0.0f);
-  if (settings.aovs & kAovObject) frame.object.assign(pixels, RG_INVALID_ID);
-  if (settings.aovs & kAovTriangle) frame.triangle.assign(pixels, RG_INVALID_ID);
+  // The caller's buffers are reused (resize keeps their pages when the size is
+  // unchanged); rows no band reached are cleared at the end.
+  Frame out;
+  out.rgba = std::move(frame.rgba);
+  if (settings.aovs & kAovDepth) out.depth = std::move(frame.depth);
+  if (settings.aovs & kAovNormal) out.normal = std::move(frame.normal);
+  if (settings.aovs & kAovObject) out.object = std::move(frame.object);
+  if (settings.aovs & kAovTriangle) out.triangle = std::move(frame.triangle);
+  frame = Frame{};
+  out.width = w;
+  out.height = h;
+  out.rgba.resize(pixels * 4);
+  if (settings.aovs & kAovDepth) out.depth.resize(pixels);
+  if (settings.aovs & kAovNormal) out.normal.resize(pixels * 3);
+  if (settings.aovs & kAovObject) out.object.resize(pixels);
+  if (settings.aovs & kAovTriangle) out.triangle.resize(pixels);
   std::vector<uint32_t> rowSamples(h, 0);
+  std::vector<char> rowAov(h, 0);
 
   BandQueue queue(w, h, spp, static_cast<uint32_t>(active.size()), split.bandRows, split.rowShares, impl.cancel);
   std::vector<SlotResult> results(active.size());
+  const bool several = active.size() > 1;
 
   // Bands hold disjoint rows, so the threads write disjoint parts of the frame.
   auto work = [&](size_t q) {
@@ -826,8 +650,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
       cl::Memory counters = d.CreateBuffer(CL_MEM_READ_WRITE, 16);
       d.Fill(counters.Get(), 16);
       cl::Memory depth, normal, object, triangle;
-      RgRenderParams params = d.BaseParams(cam, settings);
-      params.count_rays = settings.countRays ? 1u : 0u;
+      RgRenderParams params = MakeRenderParams(snapshot, cam, settings);
       if (wantAov) {
         depth = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 4);
         normal = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * 16);
@@ -856,16 +679,17 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
         if (wantAov) {
           launch(kern.aov.Get());
           auto readStart = Clock::now();
-          if (settings.aovs & kAovDepth) d.Read(depth.Get(), count * 4, frame.depth.data() + first, first * 4);
+          if (settings.aovs & kAovDepth) d.Read(depth.Get(), count * 4, out.depth.data() + first, first * 4);
           if (settings.aovs & kAovNormal) {
             n4.resize(count * 4);
             d.Read(normal.Get(), count * 16, n4.data(), first * 16);
             for (size_t i = 0; i < count; ++i)
-              for (int c = 0; c < 3; ++c) frame.normal[(first + i) * 3 + c] = n4[i * 4 + c];
+              for (int c = 0; c < 3; ++c) out.normal[(first + i) * 3 + c] = n4[i * 4 + c];
           }
-          if (settings.aovs & kAovObject) d.Read(object.Get(), count * 4, frame.object.data() + first, first * 4);
+          if (settings.aovs & kAovObject) d.Read(object.Get(), count * 4, out.object.data() + first, first * 4);
           if (settings.aovs & kAovTriangle)
-            d.Read(triangle.Get(), count * 4, frame.triangle.data() + first, first * 4);
+            d.Read(triangle.Get(), count * 4, out.triangle.data() + first, first * 4);
+          for (uint32_t y = b.y0; y < b.y0 + b.rows; ++y) rowAov[y] = 1;
           res.readbackMs += MsSince(readStart);
         }
         uint64_t counted[3] = {0, 0, 0};
@@ -884,7 +708,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
           if (impl.cancel.load()) break;
         }
         auto readStart = Clock::now();
-        float* rows = frame.rgba.data() + first * 4;
+        float* rows = out.rgba.data() + first * 4;
         d.Read(accumMem, count * 16, rows, first * 16);
         const float inv = 1.0f / static_cast<float>(samples);
         for (size_t i = 0; i < count * 4; ++i) rows[i] *= inv;
@@ -911,8 +735,9 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
       } catch (...) {
       }
       res.stats.failed = true;
-      LogWarning("device [{}] {} failed mid-frame ({}); its rows go to the other devices", active[q], d.info.name,
-                 what);
+      if (several)
+        LogWarning("device [{}] {} failed mid-frame ({}); its rows go to the other devices", active[q], d.info.name,
+                   what);
       queue.Fail(static_cast<int>(q), band);
     }
     queue.Leave(static_cast<int>(q));
@@ -929,7 +754,7 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
       queue.Wake();
       throw;
     }
-    // Progress is reported here, on the caller's thread, as on one device.
+    // Progress is reported here, on the caller's thread.
     const double totalWork = static_cast<double>(pixels) * spp + (wantAov ? static_cast<double>(pixels) : 0.0);
     uint64_t seen = 0;
     float reported = -1.0f;
@@ -938,7 +763,9 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
       if (!last) queue.WaitForChange(seen, 100.0);
       seen = queue.DoneWork();
       const float f = static_cast<float>(std::min(1.0, static_cast<double>(seen) / totalWork));
-      if (progress && !progressError && f > reported) {
+      // A cancelled render reports no more progress: the callback that asked
+      // to stop is not asked again.
+      if (progress && !progressError && !impl.cancel.load() && f > reported) {
         reported = f;
         try {
           progress(f);
@@ -975,7 +802,8 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
       if (res.clError) lost.push_back(active[q]);
     }
   }
-  // Released now, so the next Open() or render starts without them.
+  // Released now, so the next Open() or render starts without them. A
+  // failure of OpenCL may leave a context unusable: the next Open() starts clean.
   for (auto it = lost.rbegin(); it != lost.rend(); ++it) {
     LogWarning("device [{}] {} is released after an OpenCL failure", *it, impl.slots[*it]->info.name);
     impl.slots.erase(impl.slots.begin() + static_cast<std::ptrdiff_t>(*it));
@@ -984,10 +812,20 @@ Frame Renderer::RenderSeveral(const SceneSnapshot& snapshot, const Camera& camer
 
   TallyRays(stats, rowSamples, w, counted, settings.countRays);
   const bool cancelled = impl.cancel.load();
-  frame.complete = std::all_of(rowSamples.begin(), rowSamples.end(), [&](uint32_t n) { return n == spp; });
+  // Rows that no band reached (a cancel) hold no samples and no AOVs.
+  for (uint32_t y = 0; y < h; ++y) {
+    const size_t first = static_cast<size_t>(y) * w;
+    if (rowSamples[y] == 0) std::fill_n(out.rgba.begin() + first * 4, static_cast<size_t>(w) * 4, 0.0f);
+    if (rowAov[y] || !wantAov) continue;
+    if (!out.depth.empty()) std::fill_n(out.depth.begin() + first, w, 0.0f);
+    if (!out.normal.empty()) std::fill_n(out.normal.begin() + first * 3, static_cast<size_t>(w) * 3, 0.0f);
+    if (!out.object.empty()) std::fill_n(out.object.begin() + first, w, RG_INVALID_ID);
+    if (!out.triangle.empty()) std::fill_n(out.triangle.begin() + first, w, RG_INVALID_ID);
+  }
+  out.complete = std::all_of(rowSamples.begin(), rowSamples.end(), [&](uint32_t n) { return n == spp; });
   stats.totalMs = MsSince(start);
   if (cancelled) LogInfo("render cancelled after {} of {} samples", stats.primaryRays, pixels * spp);
-  return frame;
+  frame = std::move(out);
 }
 
 std::vector<RgHit> Renderer::Trace(const SceneSnapshot& snapshot, std::span<const RgRay> rays, bool anyHit) {
@@ -1022,12 +860,7 @@ void Renderer::TraceOnFirst(const SceneSnapshot& snapshot, std::span<const RgRay
                               : d.CreateBuffer(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data());
   cl::Memory hitBuf = inPlace ? d.WrapHost(CL_MEM_WRITE_ONLY, hitBytes, hits.data())
                               : d.CreateBuffer(CL_MEM_WRITE_ONLY, hitBytes);
-  RgRenderParams p{};
-  p.top_node_count = d.scene.topCount;
-  p.bvh_mode = d.scene.mode;
-  p.instance_count = d.scene.instanceCount;
-  p.top_cond = d.scene.topCond;
-  p.top_extent = d.scene.topExtent;
+  const RgRenderParams p = MakeRenderParams(snapshot, RgCamera{}, RenderSettings{});
   cl_kernel k = kern.traceRays.Get();
   cl_uint arg = d.SetSceneArgs(k, p, false);
   cl_mem rb = rayBuf.Get(), hb = hitBuf.Get();
@@ -1054,7 +887,7 @@ std::vector<double> Renderer::TimeTraceOnly(const SceneSnapshot& snapshot, const
     d.UploadScene(snapshot, pixels * sizeof(RgHit), pixels * sizeof(RgHit), sent);
     DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
     cl::Memory hitBuf = d.CreateBuffer(CL_MEM_WRITE_ONLY, pixels * sizeof(RgHit));
-    RgRenderParams p = d.BaseParams(cam, settings);
+    RgRenderParams p = MakeRenderParams(snapshot, cam, settings);
     cl_kernel k = kern.traceCamera.Get();
     cl_uint arg = d.SetSceneArgs(k, p, false);
     cl_mem hb = hitBuf.Get();
