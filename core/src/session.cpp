@@ -169,13 +169,13 @@ Scene& Session::EditScene() {
   return *m_impl->scene;
 }
 
-ObjLoadReport Session::LoadObj(const std::string& path) {
+ObjLoadReport Session::LoadObj(const std::string& path, const ObjLoadOptions& options) {
   Impl& s = *m_impl;
   s.CheckNotInRender("LoadObj");
   // Loaded outside the lock into a fresh scene, so a failed load leaves the
   // previous one intact and a render in progress is not held up by the parse.
   auto fresh = std::make_unique<Scene>();
-  ObjLoadReport report = rg::LoadObj(path, *fresh);
+  ObjLoadReport report = rg::LoadObj(path, *fresh, options);
   s.CancelRunning();
   const auto lock = s.Lock("LoadObj");
   s.renderer.ResetCancel();
@@ -237,8 +237,9 @@ void Session::Render(const RenderSettings& settings, Frame& frame, const Progres
   const Camera camera = s.RenderCamera(settings);
   ValidateCamera(camera, settings.width, settings.height);
   s.EnsureOpen();
-  s.Update(settings, camera);
   s.progress.store(0.0f);
+  // Rendering from here on, the BVH build included, so that Shutdown(),
+  // Open() and LoadObj() on other threads cancel it.
   s.renderThread.store(std::this_thread::get_id());
   s.rendering.store(true);
   struct Leave {
@@ -248,6 +249,17 @@ void Session::Render(const RenderSettings& settings, Frame& frame, const Progres
       s.renderThread.store(std::thread::id{});
     }
   } leave{s};
+  s.Update(settings, camera);
+  if (s.renderer.CancelRequested()) {
+    // Cancelled during the build: no sample was rendered.
+    s.renderer.ResetCancel();
+    frame = Frame{};
+    frame.width = settings.width;
+    frame.height = settings.height;
+    frame.rgba.assign(static_cast<size_t>(settings.width) * settings.height * 4, 0.0f);
+    frame.complete = false;
+    return;
+  }
   s.renderer.Render(s.snapshot, camera, settings, frame, [&](float f) {
     s.progress.store(f);
     if (progress) progress(f);

@@ -8,6 +8,7 @@
 #include <rendergirl/image_io.h>
 #include <rendergirl/limits.h>
 #include <rendergirl/log.h>
+#include <rendergirl/obj_loader.h>
 #include <rendergirl/parse.h>
 #include <rendergirl/session.h>
 
@@ -41,11 +42,23 @@ struct RenderOptions {
   bool spatialSplits = false;
   std::string aov;
   bool verbose = false;
+  bool allowOutsidePaths = false;
   // bench
   uint32_t repeat = 5;
   bool traceOnly = false;
   std::string json;
 };
+
+void AddLoaderOptions(CLI::App* cmd, RenderOptions& o) {
+  cmd->add_flag("--allow-outside-paths", o.allowOutsidePaths,
+                "let mtllib read files outside the scene's directory (absolute paths, '..', links out)");
+}
+
+ObjLoadReport LoadScene(Session& session, const RenderOptions& o) {
+  ObjLoadOptions options;
+  options.allowOutsidePaths = o.allowOutsidePaths;
+  return session.LoadObj(o.scene, options);
+}
 
 void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
   cmd->add_option("--width", o.width, fmt::format("image width in pixels (1..{})", kMaxImageSide))
@@ -71,6 +84,7 @@ void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
   cmd->add_option("--max-depth", o.maxDepth, fmt::format("reflection/refraction depth (0..{})", kMaxDepth))
       ->capture_default_str();
   cmd->add_flag("-v,--verbose", o.verbose, "log progress details to stderr");
+  AddLoaderOptions(cmd, o);
 }
 
 struct Prepared {
@@ -99,7 +113,7 @@ Prepared Prepare(Session& session, const RenderOptions& o) {
   std::optional<Vec3> world;
   if (!o.world.empty()) world = ParseVec3("--world", o.world);
 
-  p.report = session.LoadObj(o.scene);
+  p.report = LoadScene(session, o);
   const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
   Camera camera = session.FrameScene(o.fov, aspect);
   if (!o.cameraPos.empty()) camera.position = ParseVec3("--camera-pos", o.cameraPos);
@@ -171,8 +185,9 @@ int RunDevices() {
   return 0;
 }
 
-int RunInfo(Session& session, const std::string& path, const std::string& bvh, bool spatialSplits) {
-  session.LoadObj(path);
+int RunInfo(Session& session, const RenderOptions& o, const std::string& bvh, bool spatialSplits) {
+  const std::string& path = o.scene;
+  LoadScene(session, o);
   const Scene& scene = session.GetScene();
   SceneStats s = scene.Stats();
   Bounds b = scene.WorldBounds();
@@ -242,6 +257,7 @@ int RunBench(Session& session, const RenderOptions& o) {
   std::vector<std::vector<double>> devRows(deviceCount), devSamples(deviceCount), devBusy(deviceCount),
       devKernel(deviceCount), devBands(deviceCount);
   uint64_t primary = static_cast<uint64_t>(o.width) * o.height, shadow = 0, secondary = 0;
+  SessionCounters warm;  // after the warm-up: what the timed renders added is the re-render cost
   if (o.traceOnly) {
     kernelMs = session.TimeTraceOnly(p.settings, o.repeat);
     totalMs = kernelMs;
@@ -254,6 +270,7 @@ int RunBench(Session& session, const RenderOptions& o) {
     primary = session.LastStats().primaryRays;
     shadow = session.LastStats().shadowRays;
     secondary = session.LastStats().secondaryRays;
+    warm = session.Counters();
     // Frame after frame into one Frame, as an animation would: the figure is
     // the steady per-frame cost, not the page faults of a fresh image.
     Frame frame;
@@ -323,6 +340,16 @@ int RunBench(Session& session, const RenderOptions& o) {
     row["upload_ms_median"] = fixed(Median(uploadMs), 3);
     row["launch_ms_median"] = fixed(Median(launchMs), 3);
     row["readback_ms_median"] = fixed(Median(readbackMs), 3);
+    // What the session's caches saved: the timed renders change nothing, so
+    // they should build and upload nothing.
+    const SessionCounters all = session.Counters();
+    row["session"] = {{"renders", all.renders},
+                      {"bottom_builds", all.bottomBuilds},
+                      {"top_builds", all.topBuilds},
+                      {"uploaded_bytes", all.uploaded.Total()},
+                      {"meshes_exported", all.meshesExported},
+                      {"repeat_builds", all.bottomBuilds + all.topBuilds - warm.bottomBuilds - warm.topBuilds},
+                      {"repeat_uploaded_bytes", all.uploaded.Total() - warm.uploaded.Total()}};
   }
   if (!o.traceOnly && deviceCount > 1) {
     // How the frame was shared: per device medians; balance is the least busy
@@ -380,6 +407,7 @@ int main(int argc, char** argv) {
   info->add_option("--bvh", infoBvh, BvhModeList(" | ") + " (default: all)");
   bool infoSpatial = false;
   info->add_flag("--spatial-splits", infoSpatial, "build the bottom levels with spatial splits (SBVH)");
+  AddLoaderOptions(info, o);
 
   CLI::App* bench = app.add_subcommand("bench", "time renders and print one JSON object");
   bench->add_option("scene", o.scene, "OBJ file")->required();
@@ -396,7 +424,7 @@ int main(int argc, char** argv) {
   try {
     if (*render) code = RunRender(session, o);
     else if (*devices) code = RunDevices();
-    else if (*info) code = RunInfo(session, o.scene, infoBvh, infoSpatial);
+    else if (*info) code = RunInfo(session, o, infoBvh, infoSpatial);
     else if (*bench) code = RunBench(session, o);
   } catch (const std::exception& e) {
     std::string msg = e.what();

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -343,6 +344,26 @@ TEST(ConsoleCli, BenchJsonQuotesAPathWithQuotesAndBackslashes) {
   }
 }
 
+// The session's counters, as bench reports them: the warm-up builds every
+// mesh's level and uploads the scene once; the timed renders, which change
+// nothing, build and upload nothing.
+TEST(ConsoleCli, BenchReRendersBuildAndUploadNothing) {
+  for (const char* bvh : {"sah", "ordered", "wide"}) {
+    Result r = RunConsole("bench " + Cornell() + " --width 16 --height 16 --repeat 3 --bvh " + bvh);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json row = ParseJson(LastLine(r.out));
+    ASSERT_TRUE(row.contains("session")) << r.out;
+    const nlohmann::json& s = row["session"];
+    EXPECT_EQ(s.value("renders", 0), 4) << bvh;
+    EXPECT_EQ(s.value("meshes_exported", 0), 8) << bvh << ": the Cornell box's eight objects";
+    EXPECT_GE(s.value("bottom_builds", 0), 1) << bvh;
+    EXPECT_EQ(s.value("top_builds", 0), 1) << bvh;
+    EXPECT_GT(s.value("uploaded_bytes", 0), 0) << bvh;
+    EXPECT_EQ(s.value("repeat_builds", -1), 0) << bvh;
+    EXPECT_EQ(s.value("repeat_uploaded_bytes", -1), 0) << bvh;
+  }
+}
+
 TEST(ConsoleCli, SpatialSplitsRenderTheSameImage) {
   // They change the tree, not the hits: the same PNG bytes in every SAH mode.
   const std::string dir = test::TempDir("cli_spatial");
@@ -366,6 +387,51 @@ TEST(ConsoleCli, SpatialSplitsRenderTheSameImage) {
   const nlohmann::json row = ParseJson(ReadWholeFile(json));
   EXPECT_EQ(row.value("spatial_splits", false), true) << row.dump();
   EXPECT_GE(row.value("references", 0), row.value("triangles", 1)) << row.dump();
+}
+
+// Files that are not OBJ text fail with the file named, at once: a FIFO is not
+// waited on, /dev/null and junk do not render a black image with exit 0.
+TEST(ConsoleCli, UnreadableScenesAreErrorsNamingTheFile) {
+  const std::string dir = test::TempDir("cli_unreadable");
+  const std::string fifo = dir + "/pipe.obj";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string junk(4096, '\0');
+  uint32_t x = 7;
+  for (char& c : junk) c = static_cast<char>((x = x * 1664525u + 1013904223u) >> 24);
+  const std::string scenes[] = {fifo, "/dev/null", "/dev/zero", test::WriteTextFile(dir, "junk.obj", junk),
+                                test::WriteTextFile(dir, "gz.obj", std::string("\x1f\x8b\x08\x00", 4) + junk), dir};
+  for (const std::string& scene : scenes) {
+    Result r = test::RunProgram(test::ConsolePath(), "render '" + scene + "' -o '" + dir + "/x.png' --width 8 --height 8",
+                                dir, "", 60);
+    EXPECT_EQ(r.code, 1) << scene << " (124: it hung): " << r.err;
+    EXPECT_EQ(FirstLine(r.err).rfind("error: ", 0), 0u) << r.err;
+    EXPECT_NE(FirstLine(r.err).find(scene), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir + "/x.png")) << scene;
+  }
+}
+
+// mtllib is confined to the scene's directory unless --allow-outside-paths
+// (render, info and bench all take it).
+TEST(ConsoleCli, AllowOutsidePathsLetsMtllibLeaveTheSceneDirectory) {
+  const std::string root = test::TempDir("cli_outside");
+  const std::string sceneDir = root + "/scene";
+  std::filesystem::create_directories(sceneDir);
+  test::WriteTextFile(root, "outside.mtl", "newmtl red\nKd 1 0 0\n");
+  const std::string obj = test::WriteTextFile(
+      sceneDir, "s.obj", "mtllib ../outside.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  Result confined = RunConsole("info '" + obj + "' --bvh sah");
+  ASSERT_EQ(confined.code, 0) << confined.err;
+  EXPECT_NE(confined.err.find("outside the scene's directory"), std::string::npos) << confined.err;
+  EXPECT_NE(confined.out.find("materials: 1\n"), std::string::npos) << confined.out;
+  Result allowed = RunConsole("info '" + obj + "' --bvh sah --allow-outside-paths");
+  ASSERT_EQ(allowed.code, 0) << allowed.err;
+  EXPECT_EQ(allowed.err.find("warning"), std::string::npos) << allowed.err;
+  EXPECT_NE(allowed.out.find("materials: 2\n"), std::string::npos) << allowed.out;
+  for (const std::string& cmd : {"render '" + obj + "' -o '" + root + "/x.png'", "bench '" + obj + "' --repeat 1"}) {
+    Result r = RunConsole(cmd + " --width 8 --height 8 --allow-outside-paths");
+    EXPECT_EQ(r.code, 0) << cmd << ": " << r.err;
+    EXPECT_EQ(r.err.find("outside the scene's directory"), std::string::npos) << cmd << ": " << r.err;
+  }
 }
 
 }  // namespace

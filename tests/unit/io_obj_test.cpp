@@ -1,8 +1,12 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <rendergirl/error.h>
 #include <rendergirl/log.h>
 #include <rendergirl/obj_loader.h>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -407,21 +411,30 @@ TEST(ObjLoader, NonFiniteWarningsAreCapped) {
   Scene scene;
   const ObjLoadReport report = LoadObj(path, scene);
   EXPECT_EQ(report.nonFiniteVertices, 25u);
-  ASSERT_EQ(report.warnings.size(), 11u) << "ten located warnings and one summary";
+  ASSERT_EQ(report.warnings.size(), 12u) << "ten located warnings, one summary, and 'no faces'";
   EXPECT_NE(report.warnings[10].find("25"), std::string::npos) << report.warnings[10];
+  EXPECT_NE(report.warnings[11].find("no faces"), std::string::npos) << report.warnings[11];
 }
 
-TEST(ObjLoader, EmptyFileGivesAnEmptyScene) {
+// A file of only comments or grouping statements is an (intended) empty
+// scene, with a warning; a 0-byte file is an error (a failed copy or download
+// far more often than a wish for an empty scene).
+TEST(ObjLoader, CommentOnlyFileGivesAnEmptySceneWithAWarning) {
   const std::string dir = test::TempDir("obj_empty");
-  for (const char* content : {"", "# only a comment\n\n   \n", "o nothing\ng group\ns off\n"}) {
+  for (const char* content : {"# only a comment\n\n   \n", "o nothing\ng group\ns off\n"}) {
     Scene scene;
     const ObjLoadReport report = LoadObj(WriteTextFile(dir, "empty.obj", content), scene);
     EXPECT_EQ(report.meshes, 0u);
     EXPECT_EQ(report.triangles, 0u);
-    EXPECT_TRUE(report.warnings.empty());
+    ASSERT_EQ(report.warnings.size(), 1u);
+    EXPECT_NE(report.warnings[0].find("empty.obj: the file has no geometry"), std::string::npos) << report.warnings[0];
     EXPECT_TRUE(scene.Meshes().empty());
     EXPECT_EQ(scene.Materials().size(), 1u);
   }
+  Scene scene;
+  const std::string message = ErrorMessage([&] { LoadObj(WriteTextFile(dir, "zero.obj", ""), scene); });
+  EXPECT_NE(message.find("zero.obj"), std::string::npos) << message;
+  EXPECT_NE(message.find("empty"), std::string::npos) << message;
 }
 
 TEST(ObjLoader, UnknownStatementsAndCommentsAreIgnored) {
@@ -453,6 +466,205 @@ TEST(ObjLoader, BundledScenesLoad) {
     EXPECT_EQ(report.meshes, e.meshes) << e.path;
     EXPECT_TRUE(report.warnings.empty()) << e.path << ": " << report.warnings.front();
   }
+}
+
+// ---- Inputs that used to be mangled, read outside the scene or taken silently ----
+
+/// A regular n-gon in the z = 0 plane, as one face, then one triangle after it.
+std::string Polygon(uint32_t n) {
+  std::string obj;
+  for (uint32_t i = 0; i < n; ++i) {
+    const double a = 2.0 * 3.14159265358979 * i / n;
+    obj += fmt::format("v {} {} 0\n", std::cos(a), std::sin(a));
+  }
+  obj += "f";
+  for (uint32_t i = 1; i <= n; ++i) obj += fmt::format(" {}", i);
+  obj += "\nf 1 2 3\n";
+  return obj;
+}
+
+// tinyobjloader counts a face's vertices in an unsigned char: 256 vertices
+// loaded as 0 triangles and the face after a big one was cut wrongly.
+TEST(ObjLoader, PolygonsOfAnySizeAreFanTriangulated) {
+  const std::string dir = test::TempDir("obj_big_polygon");
+  for (uint32_t n : {255u, 256u, 257u, 300u, 511u, 512u, 513u, 1000u}) {
+    Scene scene;
+    const ObjLoadReport report = LoadObj(WriteTextFile(dir, "big.obj", Polygon(n)), scene);
+    ASSERT_EQ(report.triangles, n - 2 + 1) << n << "-gon and one triangle";
+    const std::vector<Corners> corners = MeshCorners(scene, 0);
+    ASSERT_EQ(corners.size(), n - 1) << n;
+    for (uint32_t k = 1; k + 1 < n; ++k) ASSERT_EQ(corners[k - 1], (Corners{0, k, k + 1})) << n << "-gon, k " << k;
+    EXPECT_EQ(corners.back(), (Corners{0, 1, 2})) << "the face after a " << n << "-gon";
+  }
+}
+
+TEST(ObjLoader, IndexPast64BitsIsReportedAsWritten) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"f 9223372036854775808 1 2", "9223372036854775808"},
+      {"f 1 2 -9223372036854775809", "-9223372036854775809"},
+      {"f 1 99999999999999999999999999 2", "99999999999999999999999999"},
+      {"f 1/18446744073709551616 2 3", "18446744073709551616"}};
+  for (const auto& [face, value] : cases) {
+    const std::string message = LoadError("obj_huge_index", "huge.obj", std::string(kSquare) + "vt 0 0\n" + face + "\n");
+    ExpectLocated(message, "huge.obj", 6, value);
+    EXPECT_EQ(message.find("index 0"), std::string::npos) << message;
+  }
+}
+
+TEST(ObjLoader, NulBytesAreRefusedAndEscaped) {
+  const std::string obj = std::string(kSquare) + std::string("v 0 1\0 0 after\n", 15) + "f 1 2 3\n";
+  const std::string message = LoadError("obj_nul", "nul.obj", obj);
+  ExpectLocated(message, "nul.obj", 5, "NUL byte");
+  EXPECT_NE(message.find("0 1\\0 0 after"), std::string::npos) << "escaped, and not cut at the NUL: " << message;
+  EXPECT_EQ(message.find('\0'), std::string::npos);
+}
+
+TEST(ObjLoader, ControlCharactersAreEscapedInMessages) {
+  const std::string message =
+      LoadError("obj_escape", "esc.obj", std::string(kSquare) + "v 0 0 \x1b[31mred\xff\r\n");
+  ExpectLocated(message, "esc.obj", 5, "\\x1b[31mred\\xff");
+  EXPECT_EQ(message.find('\x1b'), std::string::npos) << message;
+}
+
+TEST(ObjLoader, RepeatedWarningsAreSummarised) {
+  const std::string dir = test::TempDir("obj_many_usemtl");
+  WriteTextFile(dir, "one.mtl", "newmtl one\nKd 1 1 1\n");
+  std::string obj = "mtllib one.mtl\n" + std::string(kSquare);
+  for (int i = 0; i < 1000; ++i) obj += fmt::format("usemtl missing{}\nf 1 2 3\n", i);
+  Scene scene;
+  const ObjLoadReport report = LoadObj(WriteTextFile(dir, "many.obj", obj), scene);
+  EXPECT_EQ(report.triangles, 1000u);
+  ASSERT_EQ(report.warnings.size(), 6u) << "five in full and one summary";
+  EXPECT_NE(report.warnings[0].find("'missing0'"), std::string::npos) << report.warnings[0];
+  EXPECT_NE(report.warnings[5].find("995 more like this"), std::string::npos) << report.warnings[5];
+}
+
+TEST(ObjLoader, VerticesWithoutFacesAreAWarning) {
+  Scene scene;
+  const ObjLoadReport report =
+      LoadObj(WriteTextFile(test::TempDir("obj_no_faces"), "points.obj", std::string(kSquare) + "l 1 2\n"), scene);
+  EXPECT_EQ(report.triangles, 0u);
+  ASSERT_EQ(report.warnings.size(), 1u);
+  EXPECT_NE(report.warnings[0].find("4 vertices but no faces"), std::string::npos) << report.warnings[0];
+}
+
+TEST(ObjLoader, JunkAndCompressedFilesAreErrors) {
+  const std::string dir = test::TempDir("obj_junk");
+  std::string junk;
+  uint32_t x = 12345;
+  for (int i = 0; i < 4096; ++i) {
+    x = x * 1664525u + 1013904223u;
+    junk += static_cast<char>(x >> 24);
+  }
+  const std::pair<std::string, const char*> cases[] = {
+      {std::string("\x1f\x8b\x08\x00\x00\x00\x00\x00", 8) + junk, "gzip"},
+      {"PK\x03\x04" + junk, "ZIP"},
+      {junk, "junk.obj"},
+      {"hello world\nthis is not an OBJ file\n", "junk.obj:1:"},
+      {"<html><body>404</body></html>\n", "junk.obj:1:"}};
+  for (const auto& [content, value] : cases) {
+    Scene scene;
+    const std::string message = ErrorMessage([&] { LoadObj(WriteTextFile(dir, "junk.obj", content), scene); });
+    EXPECT_NE(message.find("junk.obj"), std::string::npos) << message;
+    EXPECT_NE(message.find(value), std::string::npos) << message;
+    EXPECT_TRUE(scene.Meshes().empty());
+  }
+}
+
+TEST(ObjLoader, DevicesAndDirectoriesAreRefused) {
+  for (const std::string& path : {std::string("/dev/null"), test::TempDir("obj_dir")}) {
+    Scene scene;
+    const std::string message = ErrorMessage([&] { LoadObj(path, scene); });
+    EXPECT_NE(message.find(path), std::string::npos) << message;
+    EXPECT_NE(message.find("not a regular file"), std::string::npos) << message;
+  }
+}
+
+/// dir/outside.mtl defines "red"; dir/scene/ holds the OBJ files.
+/// (One directory per test: ctest runs tests in parallel processes.)
+struct OutsideFixture {
+  std::string root, sceneDir;
+  explicit OutsideFixture(const std::string& name) : root(test::TempDir(name)), sceneDir(root + "/scene") {
+    ::mkdir(sceneDir.c_str(), 0755);
+    ::mkdir((sceneDir + "/mats").c_str(), 0755);
+    WriteTextFile(root, "outside.mtl", "newmtl red\nKd 1 0 0\n");
+    WriteTextFile(sceneDir + "/mats", "inside.mtl", "newmtl red\nKd 1 0 0\n");
+    ::unlink((sceneDir + "/link.mtl").c_str());
+    EXPECT_EQ(::symlink("../outside.mtl", (sceneDir + "/link.mtl").c_str()), 0);
+  }
+  std::string Obj(const std::string& mtllib) {
+    return WriteTextFile(sceneDir, "s.obj", "mtllib " + mtllib + "\nusemtl red\n" + std::string(kSquare) + "f 1 2 3\n");
+  }
+};
+
+TEST(ObjLoader, MaterialLibrariesOutsideTheSceneAreNotRead) {
+  OutsideFixture f("obj_outside_refused");
+  for (const std::string& name : {std::string("../outside.mtl"), f.root + "/outside.mtl", std::string("link.mtl"),
+                                 std::string("mats/../../outside.mtl"), std::string("../../../../../etc/passwd"),
+                                 std::string("/etc/passwd"), std::string("/proc/self/environ")}) {
+    Scene scene;
+    const ObjLoadReport report = LoadObj(f.Obj(name), scene);
+    EXPECT_EQ(report.materials, 0u) << name;
+    EXPECT_EQ(report.triangles, 1u) << name;
+    ASSERT_EQ(report.warnings.size(), 1u) << name;
+    EXPECT_NE(report.warnings[0].find("outside the scene's directory"), std::string::npos) << report.warnings[0];
+    EXPECT_NE(report.warnings[0].find("--allow-outside-paths"), std::string::npos) << report.warnings[0];
+    EXPECT_EQ(report.warnings[0].find("root:"), std::string::npos) << "no file contents: " << report.warnings[0];
+  }
+}
+
+TEST(ObjLoader, MaterialLibrariesInsideTheSceneAreRead) {
+  OutsideFixture f("obj_outside_inside");
+  for (const char* name : {"mats/inside.mtl", "./mats/../mats/inside.mtl", "mats//inside.mtl"}) {
+    Scene scene;
+    const ObjLoadReport report = LoadObj(f.Obj(name), scene);
+    EXPECT_EQ(report.materials, 1u) << name;
+    EXPECT_TRUE(report.warnings.empty()) << name << ": " << report.warnings.front();
+  }
+}
+
+TEST(ObjLoader, AllowOutsidePathsReadsThem) {
+  OutsideFixture f("obj_outside_allowed");
+  ObjLoadOptions options;
+  options.allowOutsidePaths = true;
+  for (const std::string& name : {std::string("../outside.mtl"), f.root + "/outside.mtl", std::string("link.mtl")}) {
+    Scene scene;
+    const ObjLoadReport report = LoadObj(f.Obj(name), scene, options);
+    EXPECT_EQ(report.materials, 1u) << name;
+    EXPECT_EQ(scene.Triangles()[0].material, 1u) << name;
+  }
+  // Still only regular files.
+  Scene scene;
+  const ObjLoadReport report = LoadObj(f.Obj("/dev/zero"), scene, options);
+  EXPECT_EQ(report.materials, 0u);
+  ASSERT_EQ(report.warnings.size(), 1u);
+  EXPECT_NE(report.warnings[0].find("not a regular file"), std::string::npos) << report.warnings[0];
+}
+
+TEST(ScenePath, ResolvesInsideAndRefusesOutside) {
+  OutsideFixture f("obj_outside_resolve");
+  using Status = ScenePathResolution::Status;
+  const ScenePathResolution inside = ResolveScenePath(f.sceneDir, "mats/inside.mtl", false);
+  ASSERT_EQ(inside.status, Status::Ok) << inside.reason;
+  EXPECT_EQ(inside.path.substr(inside.path.size() - 16), "/mats/inside.mtl");
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, "../outside.mtl", false).status, Status::Outside);
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, "../nonexistent.mtl", false).status, Status::Outside)
+      << "refused on the name alone, before the file system is asked";
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, "link.mtl", false).status, Status::Outside);
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, "/etc/passwd", false).status, Status::Outside);
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, "nonexistent.mtl", false).status, Status::NotFound);
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, "", false).status, Status::Invalid);
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, std::string_view("a\0b", 3), false).status, Status::Invalid);
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, std::string(5000, 'a'), false).status, Status::Invalid);
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, "link.mtl", true).status, Status::Ok);
+  EXPECT_EQ(ResolveScenePath(f.sceneDir, "../outside.mtl", true).status, Status::Ok);
+}
+
+TEST(ScenePath, EscapeExcerptEscapesAndCuts) {
+  EXPECT_EQ(EscapeExcerpt(std::string_view("a\0b\tc\x1b", 6)), "a\\0b\\tc\\x1b");
+  EXPECT_EQ(EscapeExcerpt("caf\xc3\xa9"), "caf\xc3\xa9") << "valid UTF-8 stays";
+  EXPECT_EQ(EscapeExcerpt("\xff\xc3"), "\\xff\\xc3") << "invalid UTF-8 is escaped";
+  EXPECT_EQ(EscapeExcerpt(std::string(100, 'x'), 10), std::string(10, 'x') + "...");
 }
 
 }  // namespace

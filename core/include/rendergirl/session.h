@@ -82,9 +82,9 @@ class Session {
   /// Runs `edit` on the scene under the session's lock, so it waits for a
   /// render running on another thread instead of racing it.
   void Edit(const std::function<void(Scene&)>& edit);
-  /// Replaces the scene with an OBJ file's contents; a load that throws
-  /// leaves the previous scene as it was.
-  ObjLoadReport LoadObj(const std::string& path);
+  /// Replaces the scene with an OBJ file's contents (see rg::LoadObj for
+  /// `options`); a load that throws leaves the previous scene as it was.
+  ObjLoadReport LoadObj(const std::string& path, const ObjLoadOptions& options = {});
   /// Empties the scene (the devices stay open).
   void ClearScene();
 
