@@ -11,6 +11,7 @@
 #include <rendergirl/device.h>
 #include <rendergirl/error.h>
 #include <rendergirl/limits.h>
+#include <rendergirl/renderer.h>
 #include <rendergirl/scene.h>
 #include <rendergirl/session.h>
 #include <rendergirl/settings.h>
@@ -212,6 +213,25 @@ bool SameVec3(std::span<const Vec3> a, std::span<const Vec3> b) {
 // released, so a thread waiting for a render never holds the GIL the
 // render's progress callback needs (rg::Session's lock is then never waited
 // on), and the scene is only edited while no render runs.
+//
+// The thread contract (the class docstring and docs/BLENDER.md say it to
+// Python): every method may be called from any thread, and calls are
+// serialised by the layer's lock, held for the whole of a render (its BVH
+// build included). A call made while a render runs on another thread waits
+// for it, except
+//  - cancel(), which takes no wait: it stops the render in progress, or a
+//    render() already called on another thread that has not started yet;
+//    with no render() in flight it does nothing (no stale cancel reaches a
+//    later render);
+//  - shutdown(), clear() and open() with another device, which cancel the
+//    render in progress and every render() waiting to start (they return
+//    complete == False) and then wait for the lock, so they return within a
+//    launch or a BVH build, not after the whole render;
+//  - open() with the device already open, which changes nothing and returns
+//    at once.
+// Every call but cancel() from inside a render's progress callback raises
+// rendergirl.Error before doing anything (it would wait for itself); the
+// render carries on unless the callback lets the error out.
 class PySession {
  public:
   // As Blender's engines do, a scene without lights is lit by its world
@@ -231,11 +251,23 @@ class PySession {
   }
 
   void Open(const std::string& spec) {
+    CheckNotInCallback("open");
+    {
+      // The device already open: nothing changes, so no wait for a render.
+      std::lock_guard state(m_stateMutex);
+      if (m_opened && m_spec == spec) return;
+    }
     // As rg::Session::Open: a render in progress is cancelled when the device changes.
-    if (m_rendering.load() && spec != m_spec) m_core.Cancel();
+    const Preempt preempt(*this);
     auto lock = Lock("open");
+    {
+      std::lock_guard state(m_stateMutex);
+      m_opened = false;
+    }
     m_core.Open(spec);
+    std::lock_guard state(m_stateMutex);
     m_spec = spec;
+    m_opened = true;
   }
   bool IsOpen() {
     auto lock = Lock("is_open");
@@ -249,15 +281,26 @@ class PySession {
   }
   // Releases the devices and empties the scene (the Python API's promise).
   void Shutdown() {
-    if (m_rendering.load()) m_core.Cancel();
+    CheckNotInCallback("shutdown");
+    {
+      // Closed from here on: an open() made meanwhile opens again after this.
+      std::lock_guard state(m_stateMutex);
+      m_opened = false;
+    }
+    const Preempt preempt(*this);
     auto lock = Lock("shutdown");
     m_core.Shutdown();
     m_core.ClearScene();
     m_ranges.clear();
+    std::lock_guard state(m_stateMutex);
+    m_opened = false;
     m_spec.clear();
   }
 
+  // The scene is about to go: a render of it in progress is cancelled first.
   void Clear() {
+    CheckNotInCallback("clear");
+    const Preempt preempt(*this);
     auto lock = Lock("clear");
     m_core.ClearScene();
     m_ranges.clear();
@@ -409,19 +452,72 @@ class PySession {
   }
 
   RenderResult Render(const Camera& camera, const RenderSettings& settings, const py::object& progress) {
+    CheckNotInCallback("render");
+    // In flight from here: cancel() aims at this call even while it waits.
+    {
+      std::lock_guard state(m_stateMutex);
+      ++m_renderCalls;
+    }
+    struct InFlight {
+      PySession& s;
+      bool counted = true;
+      ~InFlight() {
+        if (!counted) return;
+        std::lock_guard state(s.m_stateMutex);
+        --s.m_renderCalls;
+      }
+    } inFlight{*this};
     auto lock = Lock("render");
+    // Declared after the lock, so it runs while the lock is still held: the
+    // call leaves the flight, the cancel aimed at it is consumed, and a
+    // Cancel() that reached the core after its render stopped looking is
+    // forgotten, so none of them can stop a later render.
+    struct Consume {
+      PySession& s;
+      InFlight& flight;
+      ~Consume() {
+        std::lock_guard state(s.m_stateMutex);
+        --s.m_renderCalls;
+        flight.counted = false;
+        s.m_inCore = false;
+        s.m_cancelRequested = false;
+        s.m_core.GetRenderer().ResetCancel();
+      }
+    } consume{*this, inFlight};
+    {
+      std::lock_guard state(m_stateMutex);
+      if (m_cancelRequested || m_preempting > 0) {
+        // Cancelled before it started (cancel(), or a shutdown(), open() or
+        // clear() waiting for the lock): nothing was rendered.
+        RenderResult r;
+        r.width = settings.width;
+        r.height = settings.height;
+        r.complete = false;
+        r.rgba = std::make_shared<FloatImage>(std::vector<float>(static_cast<size_t>(settings.width) *
+                                                                  settings.height * 4, 0.0f),
+                                              std::vector<ssize_t>{settings.height, settings.width, 4});
+        return r;
+      }
+      m_inCore = true;
+    }
     m_core.EditScene().SetCamera(camera);
     Frame frame;
     std::unique_ptr<py::error_already_set> pending;
+    bool stopped = false;
     ProgressFn fn;
     if (!progress.is_none()) {
       // Called on this thread between launches: take the GIL, ask Python,
-      // and stop the render when the callback returns True or raises.
+      // and stop the render when the callback returns True or raises. Once it
+      // has, it is not called again (the core may report the launches that
+      // were already under way).
       fn = [&](float fraction) {
-        if (pending) return;
+        if (pending || stopped) return;
         py::gil_scoped_acquire acquire;
         try {
-          if (progress(fraction).cast<bool>()) m_core.Cancel();
+          if (progress(fraction).cast<bool>()) {
+            stopped = true;
+            m_core.Cancel();
+          }
         } catch (py::error_already_set& e) {
           pending = std::make_unique<py::error_already_set>(std::move(e));
           m_core.Cancel();
@@ -431,13 +527,9 @@ class PySession {
     {
       py::gil_scoped_release release;
       m_renderThread.store(std::this_thread::get_id());
-      m_rendering.store(true);
       struct Leave {
         PySession& s;
-        ~Leave() {
-          s.m_rendering.store(false);
-          s.m_renderThread.store(std::thread::id{});
-        }
+        ~Leave() { s.m_renderThread.store(std::thread::id{}); }
       } leave{*this};
       m_core.Render(settings, frame, fn);
     }
@@ -458,8 +550,14 @@ class PySession {
     return r;
   }
 
-  // Any thread, any time, the progress callback included: takes no lock.
-  void Cancel() { m_core.Cancel(); }
+  // Any thread, any time, the progress callback included: never waits for
+  // the layer's lock (only for the state mutex, held for a few stores).
+  void Cancel() {
+    std::lock_guard state(m_stateMutex);
+    if (m_renderCalls == 0) return;
+    m_cancelRequested = true;
+    if (m_inCore) m_core.Cancel();
+  }
 
  private:
   // Where add_mesh put a mesh's vertices and corner normals (-1: none).
@@ -473,9 +571,13 @@ class PySession {
   // It is waited for with the GIL released; a call from inside a render's
   // progress callback is refused (as rg::Session refuses it) instead of
   // waiting for itself.
-  std::unique_lock<std::mutex> Lock(const char* what) {
+  void CheckNotInCallback(const char* what) const {
     if (m_renderThread.load() == std::this_thread::get_id())
-      throw Error(fmt::format("Session.{} cannot be called from a render's progress callback", what));
+      throw Error(fmt::format("Session.{} cannot be called from a render's progress callback (only cancel() can)",
+                              what));
+  }
+  std::unique_lock<std::mutex> Lock(const char* what) {
+    CheckNotInCallback(what);
     std::unique_lock<std::mutex> lock(m_mutex, std::try_to_lock);
     if (!lock.owns_lock()) {
       py::gil_scoped_release release;
@@ -484,11 +586,36 @@ class PySession {
     return lock;
   }
 
+  // Held by shutdown(), clear() and open() from before they wait for the
+  // lock until they have it: cancels the render in progress, and renders
+  // that get the lock meanwhile return at once, complete == False.
+  struct Preempt {
+    PySession& s;
+    explicit Preempt(PySession& session) : s(session) {
+      std::lock_guard state(s.m_stateMutex);
+      ++s.m_preempting;
+      if (s.m_inCore) s.m_core.Cancel();
+    }
+    ~Preempt() {
+      std::lock_guard state(s.m_stateMutex);
+      --s.m_preempting;
+    }
+  };
+
   rg::Session m_core;
   std::mutex m_mutex;
-  bool m_defaultLight = false;
+  std::atomic<bool> m_defaultLight{false};
+  // The render's own thread while it is inside the core, so a call from its
+  // progress callback is refused instead of waiting for itself.
   std::atomic<std::thread::id> m_renderThread{};
-  std::atomic<bool> m_rendering{false};
+  // Guards what cancel(), open() and shutdown() read without the lock; held
+  // only for a few loads and stores, never while waiting for anything else.
+  std::mutex m_stateMutex;
+  uint32_t m_renderCalls = 0;      // render() calls in flight, waiting or rendering
+  uint32_t m_preempting = 0;       // shutdown(), clear(), open() calls waiting for the lock
+  bool m_inCore = false;           // a render holds the lock and is inside (or entering) m_core.Render
+  bool m_cancelRequested = false;  // cancel() aimed at the render in flight
+  bool m_opened = false;           // open() succeeded with m_spec since the last shutdown()
   std::string m_spec;
   std::vector<Range> m_ranges;  // per mesh, since the last clear
   uint64_t m_unusedVertices = 0, m_unusedNormals = 0;
@@ -647,15 +774,27 @@ PYBIND11_MODULE(_rendergirl, m) {
 
   py::class_<PySession>(m, "Session",
                       "One render session (rg::Session): the scene, its change-tracked snapshot and the renderer. "
-                      "A render rebuilds and uploads only what changed since the last one (see counters).")
+                      "A render rebuilds and uploads only what changed since the last one (see counters).\n\n"
+                      "Threads: every method may be called from any thread; calls are serialised. A call made "
+                      "while a render (its BVH build included) runs on another thread waits for it, except: "
+                      "cancel(), which never waits; shutdown(), clear() and open() of another device, which "
+                      "cancel the render first (it returns complete == False, as does a render that gets the "
+                      "session while they wait) and then wait for it to stop; and open() of the device already "
+                      "open, which returns at once. So two threads rendering one session render one after the "
+                      "other, and an edit (add_mesh, set_lights, ...) made during a render applies to the next "
+                      "one. Any call but cancel() from inside the progress callback raises rendergirl.Error "
+                      "without doing anything.")
       .def(py::init<>())
       .def("open", &PySession::Open, py::arg("device") = std::string(),
            "Opens a device: '' (first GPU, else CPU), an index, 'gpu', 'cpu' or part of its name. "
-           "Reopens only when the spec changes.")
+           "Reopens only when the spec changes, cancelling a render in progress first; with that device already "
+           "open it returns at once.")
       .def_property_readonly("is_open", &PySession::IsOpen)
       .def_property_readonly("device", [](PySession& s) { return DeviceDict(s.Device()); })
-      .def("shutdown", &PySession::Shutdown, "Releases every OpenCL object and the scene. Idempotent.")
-      .def("clear", &PySession::Clear, "Empties the scene (the device stays open).")
+      .def("shutdown", &PySession::Shutdown, "Releases every OpenCL object and the scene. Idempotent. "
+           "Cancels a render in progress on another thread first, then waits for it to stop.")
+      .def("clear", &PySession::Clear, "Empties the scene (the device stays open). Cancels a render in progress on another thread first, then "
+           "waits for it to stop.")
       .def("add_material", &PySession::AddMaterial, py::arg("material"), "Returns the material's index.")
       .def("set_material", &PySession::SetMaterial, py::arg("index"), py::arg("material"),
            "Replaces a material in place; the next render uploads the material table only.")
@@ -695,7 +834,10 @@ PYBIND11_MODULE(_rendergirl, m) {
       .def("render", &PySession::Render, py::arg("camera"), py::arg("settings"), py::arg("progress") = py::none(),
            "Sets the scene's camera and renders with the GIL released. progress(fraction) is called between "
            "launches; returning True (or raising) stops the render, which then returns what it finished with "
-           "complete == False. Another thread calling a method during a render waits for it (cancel() does not); "
-           "a call from inside progress raises Error.")
-      .def("cancel", &PySession::Cancel, "Asks a render in progress (on another thread) to stop.");
+           "complete == False, or raises the callback's exception. Renders from several threads run one after "
+           "the other (see the class's thread contract); a session call from inside progress, but cancel(), "
+           "raises Error.")
+      .def("cancel", &PySession::Cancel, "Asks the render in progress (or a render() called on another thread that has not started yet) to "
+           "stop; it returns complete == False. Never waits; callable from any thread and from progress. With "
+           "no render() in flight it does nothing.");
 }

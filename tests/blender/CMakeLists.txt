@@ -45,16 +45,25 @@ function(rg_blender_cases flavour)
   endforeach()
 endfunction()
 
-# The module alone, in the Python 3.11 of each Blender: Debian's for 3.4, the venv's for the wheel.
+# The module alone, in the Python 3.11 of each Blender: Debian's for 3.4, the venv's for the wheel;
+# module_thread_test.py checks its thread contract (each case in a subprocess of its own).
 find_program(RG_DEBIAN_PYTHON311 python3.11 PATHS /usr/bin NO_DEFAULT_PATH)
 set(addon_pkg ${PROJECT_SOURCE_DIR}/blender_addon/rendergirl)
 if(RG_DEBIAN_PYTHON311)
   add_test(NAME blender.module.python311 COMMAND ${RG_DEBIAN_PYTHON311} ${CMAKE_CURRENT_SOURCE_DIR}/module_test.py ${addon_pkg})
   set_tests_properties(blender.module.python311 PROPERTIES LABELS blender TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS module")
+  add_test(NAME blender.module_thread.python311
+    COMMAND ${RG_DEBIAN_PYTHON311} ${CMAKE_CURRENT_SOURCE_DIR}/module_thread_test.py ${addon_pkg})
+  set_tests_properties(blender.module_thread.python311 PROPERTIES LABELS blender TIMEOUT 180
+    PASS_REGULAR_EXPRESSION "PASS module_thread")
 endif()
 if(EXISTS ${RG_BPY_PYTHON})
   add_test(NAME blender.module.bpy_venv COMMAND ${RG_BPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/module_test.py ${addon_pkg})
   set_tests_properties(blender.module.bpy_venv PROPERTIES LABELS blender TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS module")
+  add_test(NAME blender.module_thread.bpy_venv
+    COMMAND ${RG_BPY_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/module_thread_test.py ${addon_pkg})
+  set_tests_properties(blender.module_thread.bpy_venv PROPERTIES LABELS blender TIMEOUT 180
+    PASS_REGULAR_EXPRESSION "PASS module_thread")
 endif()
 
 if(RG_BLENDER)
