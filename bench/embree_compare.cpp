@@ -50,7 +50,7 @@ void EmitTraceRow(RowSink& sink, const CommonOptions& common, const EmbreeCompar
   RenderSettings traceSettings;
   traceSettings.width = o.width;
   traceSettings.height = o.height;
-  traceSettings.bvh = snapshot.mode;
+  traceSettings.SetBvh(snapshot.bvh);
   const Timing ok = Summarize(renderer.TimeTraceOnly(snapshot, camera, traceSettings, common.repeat));
 
   // Shadow rays from our hit points toward the default light, as shading makes them.

@@ -35,6 +35,64 @@ std::string BvhModeList(const char* separator) {
   return out;
 }
 
+BvhOptions BvhPreset(BvhMode mode, bool spatialSplits) {
+  BvhOptions o;
+  o.spatialSplits = spatialSplits;
+  switch (mode) {
+    case BvhMode::Paper: o.build = BvhBuild::Paper; o.spatialSplits = false; break;
+    case BvhMode::Sah: break;
+    case BvhMode::Ordered: o.layout = BvhLayout::Ordered; o.mergeSingleUse = true; break;
+    case BvhMode::Wide: o.layout = BvhLayout::Wide; o.mergeSingleUse = true; break;
+  }
+  return o;
+}
+
+const char* BvhLayoutName(BvhLayout layout) {
+  switch (layout) {
+    case BvhLayout::Stackless: return "stackless";
+    case BvhLayout::Ordered: return "ordered";
+    case BvhLayout::Wide: return "wide";
+  }
+  return "stackless";
+}
+
+BvhLayout ParseBvhLayout(const std::string& name) {
+  for (BvhLayout l : {BvhLayout::Stackless, BvhLayout::Ordered, BvhLayout::Wide})
+    if (name == BvhLayoutName(l)) return l;
+  throw Error(fmt::format("unknown BVH layout '{}' (expected stackless, ordered or wide)", name));
+}
+
+std::string DescribeBvh(const BvhOptions& o) {
+  return fmt::format("{} build, {} layout{}{}", o.build == BvhBuild::Paper ? "paper" : "sah", BvhLayoutName(o.layout),
+                     o.mergeSingleUse ? ", merged" : "", o.spatialSplits ? ", spatial splits" : "");
+}
+
+void ValidateBvhOptions(const BvhOptions& o) {
+  if (o.build != BvhBuild::Paper) return;
+  if (o.layout != BvhLayout::Stackless)
+    throw Error(fmt::format("the paper build has no tree inside an object to lay out as '{}' (it walks stackless only)",
+                            BvhLayoutName(o.layout)));
+  if (o.mergeSingleUse) throw Error("the paper build keeps objects apart: it cannot merge meshes");
+}
+
+BvhOptions RenderSettings::Bvh() const {
+  BvhOptions o = BvhPreset(bvh, spatialSplits);
+  if (bvhLayout) o.layout = *bvhLayout;
+  if (mergeSingleUse) o.mergeSingleUse = *mergeSingleUse;
+  return o;
+}
+
+void RenderSettings::SetBvh(const BvhOptions& o) {
+  if (o.build == BvhBuild::Paper) bvh = BvhMode::Paper;
+  else if (o.layout == BvhLayout::Ordered) bvh = BvhMode::Ordered;
+  else if (o.layout == BvhLayout::Wide) bvh = BvhMode::Wide;
+  else bvh = BvhMode::Sah;
+  spatialSplits = o.spatialSplits;
+  const BvhOptions preset = BvhPreset(bvh, spatialSplits);
+  bvhLayout = o.layout == preset.layout ? std::nullopt : std::optional(o.layout);
+  mergeSingleUse = o.mergeSingleUse == preset.mergeSingleUse ? std::nullopt : std::optional(o.mergeSingleUse);
+}
+
 void ValidateSettings(const RenderSettings& s) {
   if (s.width == 0 || s.height == 0)
     throw Error(fmt::format("image size {}x{} is empty: width and height must be at least 1", s.width, s.height));
@@ -44,6 +102,7 @@ void ValidateSettings(const RenderSettings& s) {
   if (s.spp == 0 || s.spp > kMaxSamplesPerPixel)
     throw Error(fmt::format("samples per pixel {} out of range (1..{})", s.spp, kMaxSamplesPerPixel));
   if (s.maxDepth > kMaxDepth) throw Error(fmt::format("max depth {} out of range (0..{})", s.maxDepth, kMaxDepth));
+  ValidateBvhOptions(s.Bvh());
 }
 
 }  // namespace rg

@@ -40,6 +40,8 @@ struct RenderOptions {
   std::string device;
   std::string bvh = "sah";
   bool spatialSplits = false;
+  std::string bvhLayout;     // empty: the preset's
+  std::string mergeMeshes;   // "on", "off" or empty: the preset's
   std::string aov;
   bool verbose = false;
   bool allowOutsidePaths = false;
@@ -78,7 +80,14 @@ void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
   cmd->add_option("--device", o.device,
                   "INDEX | NAME substring | gpu | cpu (default: first GPU, else CPU); several: all, or a comma "
                   "list (0,2 | gpu,cpu); DEVICE/N splits a CPU device into N sub-devices");
-  cmd->add_option("--bvh", o.bvh, BvhModeList(" | "))->capture_default_str();
+  cmd->add_option("--bvh", o.bvh, BvhModeList(" | ") + ": a preset over build, layout and merging")
+      ->capture_default_str();
+  cmd->add_option("--bvh-layout", o.bvhLayout,
+                  "stackless | ordered | wide: how the trees are stored and walked (default: the preset's)");
+  cmd->add_option("--merge-meshes", o.mergeMeshes,
+                  "on | off: untransformed objects share one bottom level (default: the preset's; on for ordered "
+                  "and wide)")
+      ->check(CLI::IsMember({"on", "off"}));
   cmd->add_flag("--spatial-splits", o.spatialSplits,
                 "build the bottom levels with spatial splits (SBVH): faster rays, slower build, same hits");
   cmd->add_option("--max-depth", o.maxDepth, fmt::format("reflection/refraction depth (0..{})", kMaxDepth))
@@ -104,6 +113,8 @@ Prepared Prepare(Session& session, const RenderOptions& o) {
   p.settings.maxDepth = o.maxDepth;
   p.settings.bvh = ParseBvhMode(o.bvh);
   p.settings.spatialSplits = o.spatialSplits;
+  if (!o.bvhLayout.empty()) p.settings.bvhLayout = ParseBvhLayout(o.bvhLayout);
+  if (!o.mergeMeshes.empty()) p.settings.mergeSingleUse = o.mergeMeshes == "on";
   if (!o.aov.empty()) p.settings.aovs = console::ParseAovs(o.aov);
   // Refuse bad sizes before loading or allocating anything.
   ValidateSettings(p.settings);

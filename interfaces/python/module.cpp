@@ -731,6 +731,19 @@ PYBIND11_MODULE(_rendergirl, m) {
       .def_property(
           "bvh", [](const RenderSettings& s) { return std::string(BvhModeName(s.bvh)); },
           [](RenderSettings& s, const std::string& v) { s.bvh = ParseBvhMode(v); })
+      .def_property(
+          "bvh_layout",
+          [](const RenderSettings& s) { return s.bvhLayout ? py::object(py::str(BvhLayoutName(*s.bvhLayout))) : py::none(); },
+          [](RenderSettings& s, const py::object& v) {
+            s.bvhLayout = v.is_none() ? std::nullopt : std::optional(ParseBvhLayout(v.cast<std::string>()));
+          },
+          "'stackless', 'ordered' or 'wide' (None: the preset's layout)")
+      .def_property(
+          "merge_meshes", [](const RenderSettings& s) { return s.mergeSingleUse ? py::cast(*s.mergeSingleUse) : py::none(); },
+          [](RenderSettings& s, const py::object& v) {
+            s.mergeSingleUse = v.is_none() ? std::nullopt : std::optional(v.cast<bool>());
+          },
+          "untransformed single-use meshes share one bottom level (None: the preset's choice)")
       .def_readwrite("spatial_splits", &RenderSettings::spatialSplits,
                      "bottom levels with spatial splits (SBVH): faster rays, slower build, the same hits")
       .def_property(

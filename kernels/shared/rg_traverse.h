@@ -486,6 +486,8 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
     if ((inst->flags & RG_INSTANCE_IDENTITY) == 0u)
       object_ray = rg_ray_prepare(rg_xform_point(inst->w2o, org), rg_xform_vector(inst->w2o, dir));
     RgMesh mesh = s->meshes[inst->mesh];
+    /* A merged level's triangles name their own instances. */
+    const int merged = (inst->flags & RG_INSTANCE_MERGED) != 0u;
     if (RG_SCENE_MODE(s) == RG_BVH_PAPER) {
       if (rg_test_triangles(s, &object_ray, mesh.tri_offset, mesh.tri_count, instance, 0, tmin, any_hit, &hit))
         return hit;
@@ -503,7 +505,7 @@ RG_INLINE RgHit rg_trace(const RgSceneView* s, rg_float3 org, rg_float3 dir, flo
         }
         rg_uint first = mesh.tri_offset + ((rg_uint)bn.payload >> RG_LEAF_COUNT_BITS);
         rg_uint count = (rg_uint)bn.payload & (rg_uint)RG_LEAF_MAX_TRIS;
-        if (rg_test_triangles(s, &object_ray, first, count, instance, 0, tmin, any_hit, &hit)) return hit;
+        if (rg_test_triangles(s, &object_ray, first, count, instance, merged, tmin, any_hit, &hit)) return hit;
         j = (rg_uint)bn.escape;
       }
     }

@@ -14,7 +14,7 @@ namespace rg {
 
 /// Figures of a built acceleration structure.
 struct BvhStats {
-  BvhMode mode = BvhMode::Sah;
+  BvhOptions bvh;                ///< the choices it was built with
   uint64_t topNodes = 0;
   uint64_t bottomNodes = 0;
   uint64_t leaves = 0;           ///< bottom-level leaves (paper mode: top-level leaves)

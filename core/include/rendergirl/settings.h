@@ -5,11 +5,13 @@
 #include <rendergirl/math.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 namespace rg {
 
-/// How the acceleration structure is built and walked.
+/// Presets over the acceleration structure's choices (BvhOptions), as the
+/// console's --bvh names them.
 enum class BvhMode {
   Paper,  ///< the 2016 method: object leaves, median split on X/Y alternately, stackless
   Sah,    ///< binned-SAH bottom level per mesh, SAH top level over instances, stackless
@@ -28,6 +30,49 @@ BvhMode ParseBvhMode(const std::string& name);
 /// The mode names joined by `separator` ("paper, sah, ordered, wide").
 std::string BvhModeList(const char* separator = ", ");
 
+/// How bottom levels are built.
+enum class BvhBuild {
+  Paper,  ///< the 2016 method: no tree inside an object (every triangle of a hit object is tested),
+          ///< objects split at the median of their centres on X and Y alternately
+  Sah,    ///< binned SAH per mesh (with spatial splits when asked), SAH over instances
+};
+
+/// How the trees are stored and walked.
+enum class BvhLayout {
+  Stackless,  ///< the seed's escape-index arrays, walked without a stack
+  Ordered,    ///< two-child nodes, nearest child first, with a short stack
+  Wide,       ///< four-child bottom-level nodes (four boxes in one step) under a two-child top level
+};
+
+/// The acceleration structure's choices, each independent of the others but
+/// for the paper build, which has no tree inside an object to lay out or
+/// merge (only the stackless layout, no merging). Every choice gives the same hits.
+struct BvhOptions {
+  BvhBuild build = BvhBuild::Sah;
+  BvhLayout layout = BvhLayout::Stackless;
+  /// Untransformed instances of meshes drawn once (the objects of an OBJ
+  /// file) share one bottom level, so rays are not sorted through a top level
+  /// of overlapping object boxes.
+  bool mergeSingleUse = false;
+  /// Bottom levels with spatial splits (SBVH): fewer steps per ray, a slower
+  /// build, more triangle entries (SAH build only).
+  bool spatialSplits = false;
+  friend bool operator==(const BvhOptions&, const BvhOptions&) = default;
+};
+
+/// The choices a preset stands for: paper (paper build), sah (SAH,
+/// stackless), ordered (SAH, ordered, merged) and wide (SAH, wide, merged).
+BvhOptions BvhPreset(BvhMode mode, bool spatialSplits = false);
+/// "stackless", "ordered" or "wide".
+const char* BvhLayoutName(BvhLayout layout);
+/// Parses a layout name; throws rg::Error naming the value otherwise.
+BvhLayout ParseBvhLayout(const std::string& name);
+/// A short description ("sah build, wide layout, merged, spatial splits").
+std::string DescribeBvh(const BvhOptions& options);
+/// Throws rg::Error for choices the kernels cannot walk (the paper build
+/// with another layout than stackless, or with merging).
+void ValidateBvhOptions(const BvhOptions& options);
+
 /// AOV bits for RenderSettings::aovs.
 enum AovFlags : uint32_t {
   kAovNone = 0,
@@ -43,10 +88,16 @@ struct RenderSettings {
   uint32_t height = 600;
   uint32_t spp = 1;       ///< stratified samples per pixel
   uint32_t maxDepth = 4;  ///< reflection/refraction bounces (0..kMaxDepth)
-  BvhMode bvh = BvhMode::Sah;
+  BvhMode bvh = BvhMode::Sah;  ///< the preset (BvhPreset), refined by the fields below
   /// Bottom levels with spatial splits (SBVH): fewer steps per ray, a slower
   /// build, more triangle entries; the same hits (SnapshotBuilder::Build).
   bool spatialSplits = false;
+  std::optional<BvhLayout> bvhLayout;   ///< the preset's layout when unset
+  std::optional<bool> mergeSingleUse;   ///< the preset's choice when unset
+  /// The acceleration structure's choices: the preset with the fields above.
+  BvhOptions Bvh() const;
+  /// Sets bvh and the fields above so that Bvh() gives `options`.
+  void SetBvh(const BvhOptions& options);
   uint32_t aovs = kAovNone;
   /// Count rays by kind (RenderStats); costs atomics, so benchmarks count in a
   /// separate run from the timed ones.

@@ -18,7 +18,7 @@ namespace rg {
 /// The scene flattened into the shared device layout: plain arrays the
 /// renderer uploads as they are.
 struct SceneSnapshot {
-  BvhMode mode = BvhMode::Sah;
+  BvhOptions bvh;  ///< the choices the arrays were made with
   std::vector<RgBvhNode> topNodes;
   std::vector<RgBvhNode> bottomNodes;  ///< sah mode only
   std::vector<RgBvhPair> topPairs;     ///< ordered and wide modes
@@ -51,8 +51,7 @@ struct SceneSnapshot {
     uint64_t builder = 0;  ///< the builder's state id (0: never updated)
     uint64_t sceneUid = 0;
     SceneVersions versions;
-    BvhMode mode = BvhMode::Sah;
-    bool spatialSplits = false;
+    BvhOptions bvh;
   } source;
 
   /// Bytes of geometry and shading data (without BVH nodes).
@@ -83,7 +82,7 @@ class SnapshotBuilder {
   /// `stats.meshesRebuilt`, `stats.topRebuilt` and `stats.buildMs` count
   /// this call's work. Lights are left to the caller when `takeLights` is
   /// false (the session adds its default light).
-  void Update(const Scene& scene, BvhMode mode, bool spatialSplits, SceneSnapshot& snapshot, bool takeLights = true);
+  void Update(const Scene& scene, const BvhOptions& bvh, SceneSnapshot& snapshot, bool takeLights = true);
   /// Builds (or reuses) the acceleration structures and gathers every buffer
   /// into a fresh snapshot (Update of an empty one).
   /// `spatialSplits` builds the bottom levels of the sah, ordered and wide
@@ -91,6 +90,8 @@ class SnapshotBuilder {
   /// referenced on both sides, for fewer steps per ray at the cost of a slower
   /// build and up to bvh::kSpatialReferenceBudget more triangle entries. The
   /// hits are the same either way. Paper mode has no bottom level to split.
+  SceneSnapshot Build(const Scene& scene, const BvhOptions& bvh);
+  /// Build() with a preset's choices (BvhPreset).
   SceneSnapshot Build(const Scene& scene, BvhMode mode, bool spatialSplits = false);
   /// Drops every cached bottom level.
   void ClearCache();

@@ -62,7 +62,7 @@ struct GroupKeys {
 
 GroupKeys SnapshotKeys(const SceneSnapshot& s) {
   constexpr uint64_t kPrime = 1099511628211ull;
-  const uint64_t mode = 1469598103934665603ull ^ static_cast<uint64_t>(s.mode);
+  const uint64_t mode = 1469598103934665603ull ^ static_cast<uint64_t>(s.KernelMode());
   GroupKeys k;
   uint64_t g = mode;
   if (s.geometryId != 0) {
@@ -266,9 +266,10 @@ struct DeviceSlot {
     auto bytesOf = [](const auto& v) { return static_cast<uint64_t>(v.size() * sizeof(v[0])); };
     if (scene.keys.geometry != keys.geometry) {
       // Every layout travels in the same kernel arguments as the escape arrays.
-      scene.bottom = s.mode == BvhMode::Wide
+      const uint32_t layout = s.KernelMode();
+      scene.bottom = layout == RG_BVH_WIDE
                          ? Upload(s.bottomQuads)
-                         : (s.mode == BvhMode::Ordered ? Upload(s.bottomPairs) : Upload(s.bottomNodes));
+                         : (layout == RG_BVH_ORDERED ? Upload(s.bottomPairs) : Upload(s.bottomNodes));
       scene.tris = Upload(s.triangles);
       scene.meshes = Upload(s.meshes);
       scene.faces = Upload(s.faces);

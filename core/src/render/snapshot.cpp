@@ -61,11 +61,11 @@ uint32_t SceneSnapshot::TopCount() const {
 }
 
 uint32_t SceneSnapshot::KernelMode() const {
-  switch (mode) {
-    case BvhMode::Paper: return RG_BVH_PAPER;
-    case BvhMode::Sah: return RG_BVH_SAH;
-    case BvhMode::Ordered: return RG_BVH_ORDERED;
-    case BvhMode::Wide: return RG_BVH_WIDE;
+  if (bvh.build == BvhBuild::Paper) return RG_BVH_PAPER;
+  switch (bvh.layout) {
+    case BvhLayout::Stackless: return RG_BVH_SAH;
+    case BvhLayout::Ordered: return RG_BVH_ORDERED;
+    case BvhLayout::Wide: return RG_BVH_WIDE;
   }
   return RG_BVH_SAH;
 }
@@ -92,14 +92,18 @@ void SnapshotBuilder::ClearCache() {
   m_state.reset();
 }
 
-SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spatialSplits) {
+SceneSnapshot SnapshotBuilder::Build(const Scene& scene, const BvhOptions& bvh) {
   SceneSnapshot snap;
-  Update(scene, mode, spatialSplits, snap);
+  Update(scene, bvh, snap);
   return snap;
 }
 
-void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplits, SceneSnapshot& snap,
-                             bool takeLights) {
+SceneSnapshot SnapshotBuilder::Build(const Scene& scene, BvhMode mode, bool spatialSplits) {
+  return Build(scene, BvhPreset(mode, spatialSplits));
+}
+
+void SnapshotBuilder::Update(const Scene& scene, const BvhOptions& asked, SceneSnapshot& snap, bool takeLights) {
+  ValidateBvhOptions(asked);
   // Only building counts: gathering the arrays is the same work for cached levels.
   using Clock = std::chrono::steady_clock;
   Clock::duration building{};
@@ -112,20 +116,22 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
   const std::vector<Instance>& instances = scene.Instances();
   const std::span<const Vec3> vertices = scene.Vertices();
   const std::span<const Triangle> allTriangles = scene.Triangles();
-  // The ordered and wide modes walk the very trees of the sah mode, so they share cached levels.
-  const bool ordered = mode == BvhMode::Ordered || mode == BvhMode::Wide;
-  const BvhMode levelMode = ordered ? BvhMode::Sah : mode;
-  const bool spatial = spatialSplits && levelMode == BvhMode::Sah;
+  // Every layout walks the same SAH trees, so they share cached levels.
+  const bool sah = asked.build == BvhBuild::Sah;
+  const bool ordered = asked.layout != BvhLayout::Stackless;  // a two-child top level
+  const bool spatial = asked.spatialSplits && sah;
+  BvhOptions choice = asked;
+  choice.spatialSplits = spatial;
   for (size_t i = 0; i < instances.size(); ++i)
     if (instances[i].mesh >= meshes.size())
       throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
                               instances[i].name, instances[i].mesh, meshes.size()));
 
-  // Ordered mode: untransformed instances of meshes drawn once (the objects of
-  // an OBJ file) share one bottom level, so rays are not sorted through a top
+  // Merging: untransformed instances of meshes drawn once (the objects of an
+  // OBJ file) share one bottom level, so rays are not sorted through a top
   // level of overlapping object boxes. Each triangle keeps its own instance.
   std::vector<uint32_t> merged;
-  if (ordered) {
+  if (choice.mergeSingleUse) {
     std::vector<uint32_t> uses(meshes.size(), 0);
     for (const Instance& inst : instances) ++uses[inst.mesh];
     for (uint32_t i = 0; i < instances.size(); ++i)
@@ -137,17 +143,16 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
   // instance into or out of the merged level changes the geometry arrays.
   const SceneSnapshot::Source& was = snap.source;
   const SceneVersions& now = scene.Versions();
-  const bool sameSource = m_state && was.builder == m_state->id && was.sceneUid == scene.Uid() && was.mode == mode &&
-                          was.spatialSplits == spatial;
+  const bool sameSource = m_state && was.builder == m_state->id && was.sceneUid == scene.Uid() && was.bvh == choice;
   const bool geometryChanged =
       !sameSource || was.versions.geometry != now.geometry || m_state->mergedInstances != merged;
   const bool topChanged = geometryChanged || was.versions.instances != now.instances;
   const bool materialsChanged = !sameSource || was.versions.materials != now.materials;
   const bool lightsChanged = takeLights && (!sameSource || was.versions.lights != now.lights);
 
-  snap.mode = mode;
+  snap.bvh = choice;
   BvhStats& stats = snap.stats;
-  stats.mode = mode;
+  stats.bvh = choice;
   stats.spatialSplits = spatial;
   stats.meshesRebuilt = 0;
   stats.topRebuilt = 0;
@@ -159,8 +164,10 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
   snap.bounds = scene.WorldBounds();
   const float sceneArea = spatial ? 0.5f * snap.bounds.Area() : 0.0f;  // half area, as the builder weighs it
   const bvh::BlasSplit split = spatial ? bvh::BlasSplit::SahSpatial : bvh::BlasSplit::Sah;
-  // Cache keys: the mode, and levels with spatial splits apart from those without.
-  const auto levelKey = [&](BvhMode m) { return static_cast<int>(m) + (spatial ? 16 : 0); };
+  // Cache keys: the build (paper levels are bare triangle lists), the merged
+  // level apart, and levels with spatial splits apart from those without.
+  const auto levelKey = [&](int kind) { return kind + (spatial ? 16 : 0); };
+  const int meshLevelKind = sah ? 1 : 0, mergedLevelKind = 2;
   auto state = std::make_unique<LevelState>();
   state->mergedInstances = merged;
   std::vector<char> meshMerged(meshes.size(), 0);
@@ -172,14 +179,13 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
       state->levels.push_back(nullptr);
       continue;
     }
-    std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, levelKey(levelMode)}];
+    std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, levelKey(meshLevelKind)}];
     if (!cached || cached->version != mesh.version) {
       const auto start = Clock::now();
       const auto tris = allTriangles.subspan(mesh.firstTriangle, mesh.triangleCount);
       auto entry = std::make_shared<CachedMesh>();
       entry->version = mesh.version;
-      entry->level = levelMode == BvhMode::Sah
-                         ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, split, sceneArea)
+      entry->level = sah ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, split, sceneArea)
                          : bvh::GatherTriangles(vertices, tris, mesh.firstTriangle);
       cached = std::move(entry);
       ++stats.meshesRebuilt;
@@ -196,7 +202,7 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
         key = (key ^ v) * 1099511628211ull;
     }
     std::shared_ptr<CachedMesh>& cached =
-        m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), levelKey(BvhMode::Ordered)}];
+        m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), levelKey(mergedLevelKind)}];
     if (!cached || cached->version != key) {
       const auto start = Clock::now();
       std::vector<Triangle> tris;
@@ -252,7 +258,7 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
       continue;
     }
     RgMesh rgMesh{0, 0, static_cast<rg_uint>(snap.triangles.size()), static_cast<rg_uint>(level->triangles.size())};
-    if (mode == BvhMode::Wide) {
+    if (choice.layout == BvhLayout::Wide) {
       std::vector<RgBvhQuad> quads = bvh::ToQuads(level->nodes);
       rgMesh.node_offset = static_cast<rg_uint>(snap.bottomQuads.size());
       rgMesh.node_count = static_cast<rg_uint>(quads.size());
@@ -278,7 +284,7 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
       stats.bottomSahCost +=
           level->sahCost * static_cast<double>(level->triangles.size()) / static_cast<double>(references);
   }
-  stats.bottomNodes = mode == BvhMode::Wide ? snap.bottomQuads.size()
+  stats.bottomNodes = choice.layout == BvhLayout::Wide ? snap.bottomQuads.size()
                                              : (ordered ? snap.bottomPairs.size() : snap.bottomNodes.size());
   stats.triangles = distinctTriangles;
   stats.references = snap.triangles.size();
@@ -354,8 +360,7 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
         for (float c : {b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z})
           snap.topExtent = std::max(snap.topExtent, std::fabs(c));
   const auto topStart = Clock::now();
-  bvh::TopLevel top =
-      mode == BvhMode::Paper ? bvh::BuildTopLevelPaper(instanceBounds) : bvh::BuildTopLevelSah(instanceBounds);
+  bvh::TopLevel top = sah ? bvh::BuildTopLevelSah(instanceBounds) : bvh::BuildTopLevelPaper(instanceBounds);
   snap.topPairs.clear();
   snap.topNodes.clear();
   if (ordered) snap.topPairs = bvh::ToPairs(top.nodes, true);
@@ -364,7 +369,7 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
   stats.topRebuilt = 1;
   stats.topNodes = ordered ? snap.topPairs.size() : snap.topNodes.size();
   stats.topSahCost = top.sahCost;
-  if (mode == BvhMode::Paper) {
+  if (!sah) {
     stats.leaves = top.leaves;
     stats.maxDepth = top.maxDepth;
   }
@@ -385,11 +390,11 @@ void SnapshotBuilder::Update(const Scene& scene, BvhMode mode, bool spatialSplit
   snap.world = scene.WorldColor();
   stats.bvhBytes = snap.BvhBytes();
   stats.sceneBytes = snap.SceneBytes();
-  snap.source = SceneSnapshot::Source{m_state->id, scene.Uid(), now, mode, spatial};
+  snap.source = SceneSnapshot::Source{m_state->id, scene.Uid(), now, choice};
 
   if (!geometryChanged && !topChanged) return;
-  LogInfo("{} BVH: {} meshes ({} rebuilt), {} instances, {} triangles, {} top and {} bottom nodes, {:.2f} ms",
-          BvhModeName(mode), meshes.size(), stats.meshesRebuilt, instances.size(), stats.triangles, stats.topNodes,
+  LogInfo("BVH ({}): {} meshes ({} rebuilt), {} instances, {} triangles, {} top and {} bottom nodes, {:.2f} ms",
+          DescribeBvh(choice), meshes.size(), stats.meshesRebuilt, instances.size(), stats.triangles, stats.topNodes,
           stats.bottomNodes, stats.buildMs);
   // Cached levels were reported when they were built; a re-render stays quiet.
   if (stats.meshesRebuilt > 0 && (stats.skippedDegenerate > 0 || stats.skippedNonFinite > 0))
