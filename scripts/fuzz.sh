@@ -13,12 +13,12 @@ build="$root/build-fuzz"
 flags="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 cmake -S "$root" -B "$build" "${rg_sanitizer_common_cmake[@]}" -DRG_BUILD_FUZZ=ON -DRG_BUILD_CONSOLE=OFF \
   -DRG_BUILD_TESTS=OFF -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$flags" >/dev/null
-cmake --build "$build" -j "${RG_JOBS:-2}" --target rg_fuzz_obj rg_fuzz_scene
+cmake --build "$build" -j "${RG_JOBS:-2}" --target rg_fuzz_obj rg_fuzz_scene rg_fuzz_mtl_path rg_fuzz_program_cache
 
 # Seeds: each bundled OBJ (its first 16 KiB, cut at a line, so faces may point
 # past the vertices read: both paths are seeded) with its MTL after "#%mtl".
 seeds="$build/seeds"
-rm -rf "$seeds" && mkdir -p "$seeds/obj" "$seeds/scene"
+rm -rf "$seeds" && mkdir -p "$seeds/obj" "$seeds/scene" "$seeds/mtl_path" "$seeds/program_cache"
 for obj in "$root"/scenes/*/*.obj; do
   name="$(basename "$obj" .obj)"
   mtl="${obj%.obj}.mtl"
@@ -34,10 +34,13 @@ python3 -c "import hashlib,sys; sys.stdout.buffer.write(b''.join(hashlib.sha256(
 cp "$root"/fuzz/regressions/obj/* "$seeds/obj/" 2>/dev/null || true
 cp "$root"/fuzz/regressions/scene/* "$seeds/scene/" 2>/dev/null || true
 
-mkdir -p "$build/crashes" "$build/corpus/obj" "$build/corpus/scene"
+# The path resolver and the cache loader start from the random input too.
+cp "$seeds/scene/random" "$seeds/mtl_path/random"
+cp "$seeds/scene/random" "$seeds/program_cache/random"
+mkdir -p "$build/crashes" "$build/corpus/obj" "$build/corpus/scene" "$build/corpus/mtl_path" "$build/corpus/program_cache"
 export ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=1"
 status=0
-for target in obj scene; do
+for target in obj scene mtl_path program_cache; do
   # Regression inputs replay as plain runs (no mutation) before fuzzing.
   if compgen -G "$root/fuzz/regressions/$target/*" >/dev/null; then
     "$build/fuzz/rg_fuzz_$target" "$root"/fuzz/regressions/$target/* || status=1

@@ -6,13 +6,77 @@
 #include <rendergirl/session.h>
 #include <rendergirl/snapshot.h>
 
+#include "device/cl_handle.h"
+
 #include <fmt/format.h>
 
 #include <atomic>
 #include <mutex>
+#include <new>
 #include <thread>
 
 namespace rg {
+namespace {
+
+std::string MiB(uint64_t bytes) { return fmt::format("{} MiB", bytes >> 20); }
+
+// Host memory a render of `settings` allocates: the Frame's colour and AOV
+// arrays, and for each CPU device (PoCL keeps its buffers in host memory)
+// the accumulation buffer and, with AOVs, the four AOV buffers, as the
+// renderer makes them. What the device itself can hold is the renderer's
+// check (DeviceSlot::CheckFits).
+struct HostNeed {
+  uint64_t frame = 0, device = 0;
+  uint64_t Total() const { return frame + device; }
+};
+
+HostNeed EstimateHostMemory(const RenderSettings& settings, const std::vector<DeviceInfo>& devices) {
+  const uint64_t pixels = static_cast<uint64_t>(settings.width) * settings.height;
+  HostNeed need;
+  need.frame = pixels * 16;
+  if (settings.aovs & kAovDepth) need.frame += pixels * 4;
+  if (settings.aovs & kAovNormal) need.frame += pixels * 12;
+  if (settings.aovs & kAovObject) need.frame += pixels * 4;
+  if (settings.aovs & kAovTriangle) need.frame += pixels * 4;
+  const uint64_t perDevice = pixels * 16 + (settings.aovs != kAovNone ? pixels * (4 + 16 + 4 + 4) : 0);
+  for (const DeviceInfo& d : devices)
+    if (d.type == "cpu") need.device += perDevice;
+  return need;
+}
+
+// Refuses, before any work, a render whose host allocations cannot fit the
+// address-space limit (ulimit -v) or the memory the system has available;
+// PoCL aborted (pocl_create_migration_commands: Assertion) or the render
+// ended in std::bad_alloc after all its work.
+void CheckHostMemory(const RenderSettings& settings, const std::vector<DeviceInfo>& devices) {
+  const HostNeed need = EstimateHostMemory(settings, devices);
+  // What the driver, its threads and the image writer take beside the buffers.
+  const uint64_t margin = need.Total() / 8 + (32ull << 20);
+  const std::string what =
+      fmt::format("a {}x{} render needs about {} of host memory (image {}{})", settings.width, settings.height,
+                  MiB(need.Total()), MiB(need.frame),
+                  need.device ? fmt::format(", device buffers the CPU driver keeps in host memory {}", MiB(need.device))
+                              : std::string());
+  const cl::AddressSpace as = cl::QueryAddressSpace();
+  if (as.limit != 0 && need.Total() + margin > as.Left())
+    throw Error(fmt::format("{} but {} of the {} address-space limit is left ({} in use; ulimit -v)", what,
+                            MiB(as.Left()), MiB(as.limit), MiB(as.used)));
+  const uint64_t available = cl::AvailableHostMemory();
+  if (available != 0 && need.Total() > available)
+    throw Error(fmt::format("{} but the system has {} available", what, MiB(available)));
+}
+
+// An allocation the estimate did not foresee (the scene upload, the BVH
+// build, the read-back) as an rg::Error naming the limit, not "std::bad_alloc".
+[[noreturn]] void ThrowOutOfHostMemory() {
+  const cl::AddressSpace as = cl::QueryAddressSpace();
+  throw Error(as.limit != 0 ? fmt::format("out of host memory during the render (address-space limit {}, {} in use; "
+                                          "ulimit -v)",
+                                          MiB(as.limit), MiB(as.used))
+                            : std::string("out of host memory during the render"));
+}
+
+}  // namespace
 
 struct Session::Impl {
   // Held by every method but Cancel() and Progress(), renders included.
@@ -67,7 +131,7 @@ struct Session::Impl {
   // Brings the snapshot up to date: geometry, top level and materials from
   // the scene's versions, lights from the scene or the default light.
   void Update(const RenderSettings& settings, const Camera& camera) {
-    builder.Update(*scene, settings.bvh, settings.spatialSplits, snapshot, false);
+    builder.Update(*scene, settings.Bvh(), snapshot, false);
     std::vector<RgLight> now;
     if (scene->Lights().empty()) {
       if (defaultLight) now.push_back(ToDeviceLight(DefaultLight(camera, snapshot.bounds)));
@@ -249,24 +313,29 @@ void Session::Render(const RenderSettings& settings, Frame& frame, const Progres
       s.renderThread.store(std::thread::id{});
     }
   } leave{s};
-  s.Update(settings, camera);
-  if (s.renderer.CancelRequested()) {
-    // Cancelled during the build: no sample was rendered.
-    s.renderer.ResetCancel();
-    frame = Frame{};
-    frame.width = settings.width;
-    frame.height = settings.height;
-    frame.rgba.assign(static_cast<size_t>(settings.width) * settings.height * 4, 0.0f);
-    frame.complete = false;
-    return;
+  CheckHostMemory(settings, s.renderer.Devices());
+  try {
+    s.Update(settings, camera);
+    if (s.renderer.CancelRequested()) {
+      // Cancelled during the build: no sample was rendered.
+      s.renderer.ResetCancel();
+      frame = Frame{};
+      frame.width = settings.width;
+      frame.height = settings.height;
+      frame.rgba.assign(static_cast<size_t>(settings.width) * settings.height * 4, 0.0f);
+      frame.complete = false;
+      return;
+    }
+    s.renderer.Render(s.snapshot, camera, settings, frame, [&](float f) {
+      s.progress.store(f);
+      if (progress) progress(f);
+    });
+    s.lastStats = s.renderer.LastStats();
+    ++s.counters.renders;
+    s.counters.uploaded += s.lastStats.uploaded;
+  } catch (const std::bad_alloc&) {
+    ThrowOutOfHostMemory();
   }
-  s.renderer.Render(s.snapshot, camera, settings, frame, [&](float f) {
-    s.progress.store(f);
-    if (progress) progress(f);
-  });
-  s.lastStats = s.renderer.LastStats();
-  ++s.counters.renders;
-  s.counters.uploaded += s.lastStats.uploaded;
 }
 
 std::vector<double> Session::TimeTraceOnly(const RenderSettings& settings, uint32_t repeat) {
@@ -280,6 +349,8 @@ std::vector<double> Session::TimeTraceOnly(const RenderSettings& settings, uint3
 }
 
 void Session::Cancel() { m_impl->renderer.Cancel(); }
+
+void Session::ResetCancel() { m_impl->renderer.ResetCancel(); }
 
 float Session::Progress() const { return m_impl->progress.load(); }
 

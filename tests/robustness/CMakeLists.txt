@@ -8,6 +8,10 @@ if(sources)
   target_include_directories(rg_robustness_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(rg_robustness_tests PRIVATE rg_test_support GTest::gtest_main)
   target_compile_definitions(rg_robustness_tests PRIVATE CL_TARGET_OPENCL_VERSION=120)
+  # The low-memory tests run the console under ulimit -v.
+  if(TARGET rendergirl)
+    add_dependencies(rg_robustness_tests rendergirl)
+  endif()
   gtest_discover_tests(rg_robustness_tests PROPERTIES LABELS robustness DISCOVERY_TIMEOUT 60
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 endif()

@@ -62,6 +62,13 @@ class Handle {
     }
     m_object = nullptr;
   }
+  /// Gives up ownership without releasing: for an object whose release could
+  /// block (PoCL can deadlock releasing a program whose build failed for lack
+  /// of memory), leaking it is the lesser harm. Returns the object.
+  T Abandon() {
+    if (m_object) Counter().fetch_sub(1, std::memory_order_relaxed);
+    return std::exchange(m_object, nullptr);
+  }
   /// The raw handle (still owned).
   T Get() const { return m_object; }
   /// True when an object is held.
@@ -94,6 +101,20 @@ struct DeviceRef {
 
 /// Every device of every platform in ListDevices() order (empty without a platform).
 std::vector<DeviceRef> EnumerateDevices();
+
+/// The process's address space: the soft RLIMIT_AS (`ulimit -v`; 0 when
+/// unlimited) and the bytes mapped now (/proc/self/statm; 0 when unknown).
+/// Drivers that run on the host (PoCL) allocate within the same limit.
+struct AddressSpace {
+  uint64_t limit = 0;
+  uint64_t used = 0;
+  /// Bytes that may still be mapped (UINT64_MAX without a limit).
+  uint64_t Left() const { return limit == 0 ? UINT64_MAX : (used >= limit ? 0 : limit - used); }
+};
+AddressSpace QueryAddressSpace();
+
+/// MemAvailable of /proc/meminfo plus free swap, in bytes; 0 when unknown.
+uint64_t AvailableHostMemory();
 
 /// String-valued device query.
 std::string DeviceString(cl_device_id device, cl_device_info what);

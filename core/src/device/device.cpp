@@ -6,9 +6,14 @@
 
 #include <fmt/format.h>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cstdio>
+#include <cstring>
 #include <mutex>
 #include <string>
 
@@ -143,6 +148,37 @@ std::string PlatformString(cl_platform_id platform, cl_platform_info what) {
   return s;
 }
 
+AddressSpace QueryAddressSpace() {
+  AddressSpace as;
+  rlimit limit{};
+  if (getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) as.limit = limit.rlim_cur;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    unsigned long long pages = 0;
+    if (std::fscanf(f, "%llu", &pages) == 1) as.used = pages * static_cast<uint64_t>(sysconf(_SC_PAGESIZE));
+    std::fclose(f);
+  }
+  return as;
+}
+
+uint64_t AvailableHostMemory() {
+  std::FILE* f = std::fopen("/proc/meminfo", "r");
+  if (!f) return 0;
+  uint64_t available = 0, swap = 0;
+  bool haveAvailable = false;
+  char line[256];
+  while (std::fgets(line, sizeof line, f)) {
+    unsigned long long kb = 0;
+    if (std::sscanf(line, "MemAvailable: %llu kB", &kb) == 1) {
+      available = kb << 10;
+      haveAvailable = true;
+    } else if (std::sscanf(line, "SwapFree: %llu kB", &kb) == 1) {
+      swap = kb << 10;
+    }
+  }
+  std::fclose(f);
+  return haveAvailable ? available + swap : 0;
+}
+
 std::vector<DeviceRef> EnumerateDevices() {
   std::vector<DeviceRef> out;
   cl_uint platformCount = 0;
@@ -193,6 +229,18 @@ std::vector<DeviceInfo> ListDevices() {
 
 namespace {
 
+// No platform at all. Under an address-space limit that is often not a
+// missing driver: the ICD loader could not map the driver and its LLVM.
+std::string NoDeviceMessage() {
+  std::string s = "no OpenCL platform or device found (install an OpenCL driver, e.g. Debian's pocl-opencl-icd)";
+  const cl::AddressSpace as = cl::QueryAddressSpace();
+  if (as.limit != 0)
+    s += fmt::format("; or the driver could not be loaded within the address-space limit of {} MiB ({} MiB in use; "
+                     "ulimit -v): the process is out of memory",
+                     as.limit >> 20, as.used >> 20);
+  return s;
+}
+
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
   return s;
@@ -209,7 +257,7 @@ std::string DescribeDevices(const std::vector<DeviceInfo>& devices) {
 
 uint32_t SelectDevice(const std::vector<DeviceInfo>& devices, const std::string& spec) {
   if (devices.empty())
-    throw Error("no OpenCL platform or device found (install an OpenCL driver, e.g. Debian's pocl-opencl-icd)");
+    throw Error(NoDeviceMessage());
   const std::string want = Lower(spec);
   auto firstOfType = [&](const char* type) -> int {
     for (const auto& d : devices)
@@ -268,7 +316,7 @@ bool IsMultiDeviceSpec(const std::string& spec) {
 std::vector<DeviceChoice> SelectDevices(const std::vector<DeviceInfo>& devices, const std::string& spec) {
   if (!IsMultiDeviceSpec(spec)) return {DeviceChoice{SelectDevice(devices, spec), 1, 0}};
   if (devices.empty())
-    throw Error("no OpenCL platform or device found (install an OpenCL driver, e.g. Debian's pocl-opencl-icd)");
+    throw Error(NoDeviceMessage());
   std::vector<DeviceChoice> out;
   for (size_t start = 0; start <= spec.size();) {
     size_t comma = spec.find(',', start);
