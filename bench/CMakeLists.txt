@@ -20,7 +20,8 @@ add_executable(rg_bench
 # host here exactly as in the kernels; the top level's -ffp-contract=off makes
 # them round alike.
 target_include_directories(rg_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${RG_BENCH_ROOT}/kernels ${RG_BENCH_ROOT}/tests
-  ${RG_BENCH_ROOT}/core/src ${RG_BENCH_ROOT}/interfaces/cli ${RG_BENCH_ROOT}/interfaces/console)
+  ${RG_BENCH_ROOT}/core/internal ${RG_BENCH_ROOT}/core/src ${RG_BENCH_ROOT}/interfaces/cli
+  ${RG_BENCH_ROOT}/interfaces/console)
 target_compile_definitions(rg_bench PRIVATE RG_SOURCE_DIR="${RG_BENCH_ROOT}")
 target_link_libraries(rg_bench PRIVATE rendergirl_core embree CLI11::CLI11 fmt::fmt)
 

@@ -13,9 +13,12 @@ add_custom_command(
 
 file(GLOB_RECURSE RG_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(rendergirl_core STATIC ${RG_CORE_SOURCES} ${RG_EMBEDDED})
+# include/: the public API (scene, settings, session, frame, errors), with no
+# device layout; internal/: the snapshot and the renderer, in the shared
+# device layout, for the core itself and for its tests and benchmarks.
 target_include_directories(rendergirl_core
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/kernels)
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/internal ${CMAKE_CURRENT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/kernels)
 target_compile_definitions(rendergirl_core PRIVATE
   CL_TARGET_OPENCL_VERSION=120 RG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(rendergirl_core

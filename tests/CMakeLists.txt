@@ -10,7 +10,7 @@ set(RG_TEST_GLOB "*_test.cpp" CACHE STRING "Glob of test sources to build")
 file(GLOB RG_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(rg_test_support STATIC ${RG_TEST_SUPPORT})
 target_include_directories(rg_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-  ${PROJECT_SOURCE_DIR}/core/src ${PROJECT_SOURCE_DIR}/kernels)
+  ${PROJECT_SOURCE_DIR}/core/internal ${PROJECT_SOURCE_DIR}/core/src ${PROJECT_SOURCE_DIR}/kernels)
 target_link_libraries(rg_test_support PUBLIC rendergirl_core embree GTest::gtest)
 target_compile_definitions(rg_test_support PUBLIC
   RG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

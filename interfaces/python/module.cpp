@@ -11,7 +11,6 @@
 #include <rendergirl/device.h>
 #include <rendergirl/error.h>
 #include <rendergirl/limits.h>
-#include <rendergirl/renderer.h>
 #include <rendergirl/scene.h>
 #include <rendergirl/session.h>
 #include <rendergirl/settings.h>
@@ -481,7 +480,7 @@ class PySession {
         flight.counted = false;
         s.m_inCore = false;
         s.m_cancelRequested = false;
-        s.m_core.GetRenderer().ResetCancel();
+        s.m_core.ResetCancel();
       }
     } consume{*this, inFlight};
     {

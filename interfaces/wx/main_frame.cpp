@@ -9,7 +9,6 @@
 #include <rendergirl/image_io.h>
 #include <rendergirl/limits.h>
 #include <rendergirl/parse.h>
-#include <rendergirl/snapshot.h>
 
 #include <fmt/format.h>
 #include <wx/button.h>
@@ -423,7 +422,7 @@ RenderRequest MainFrame::BuildRequest(RenderRequest::Kind kind) {
   r.settings = ReadSettings();
   ValidateSettings(r.settings);
   // A degenerate camera is refused here, with its reason, before any work.
-  (void)MakeDeviceCamera(r.camera, r.settings.width, r.settings.height);
+  ValidateCamera(r.camera, r.settings.width, r.settings.height);
   r.light.type = Light::Type::Point;
   r.light.position = ParseVec3("Point light", ToUtf8(m_lightPos->GetValue()));
   r.light.color = m_lightColourLinear;

@@ -115,6 +115,8 @@ class Session {
   /// Asks the render in progress to stop after its current launch, or the next
   /// render to stop at once when none is in progress.
   void Cancel();
+  /// Forgets a Cancel() that no render has consumed yet (any thread).
+  void ResetCancel();
   /// Fraction done of the render in progress (0 when idle).
   float Progress() const;
   /// Figures of the last render.
