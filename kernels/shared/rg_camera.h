@@ -15,8 +15,7 @@ RG_INLINE rg_float3 rg_camera_direction(const RgCamera* c, float sx, float sy) {
    * fourth is 0. An OpenCL float3 is four lanes with the fourth undefined: in
    * the float3 form PoCL left whatever the register held there, often bits
    * that read as a denormal, and x86 takes a microcode assist for each
-   * multiply by one, every ray (Sponza 640 x 480 trace-only on PoCL: 20.4 ms
-   * against about 12 with the lane zeroed, docs/PERFORMANCE.md). */
+   * multiply by one, on every ray (the cost is in docs/PERFORMANCE_LOG.md). */
   float4 d = (float4)(c->fx, c->fy, c->fz, 0.0f) + (float4)(c->rx, c->ry, c->rz, 0.0f) * ndc_x +
              (float4)(c->ux, c->uy, c->uz, 0.0f) * ndc_y;
   float len = sqrt(d.x * d.x + d.y * d.y + d.z * d.z); /* rg_length's sum, in its order */

@@ -699,11 +699,9 @@ Tree BuildTree(std::span<PrimRef> prims, const TreeOptions& options) {
 constexpr int kSpatialBins = 16;
 // Spatial splits are tried only where the object split's children overlap by
 // more than this fraction of the root's (or the scene's, if larger) half area:
-// the paper's alpha. The paper's
-// 1e-5 built Sponza's merged level in 1.7 s for the same speed per ray as 1e-3
-// in 0.43 s (1.20 to 1.30 times the rays of the plain SAH tree, wide walk on
-// PoCL; 1e-2: 1.20 to 1.25); 32 bins instead of 16 doubled the build for no
-// measured gain.
+// the paper's alpha. Its value and the bin count were chosen by build time
+// against speed per ray (docs/PERFORMANCE_LOG.md): a smaller alpha or more
+// bins cost build time and bought no speed.
 constexpr float kSpatialOverlap = 1e-3f;
 
 struct Geometry {

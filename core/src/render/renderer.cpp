@@ -853,8 +853,8 @@ void Renderer::TraceOnFirst(const SceneSnapshot& snapshot, std::span<const RgRay
   UploadBytes sent;
   d.UploadScene(snapshot, rays.size() * (sizeof(RgRay) + sizeof(RgHit)), rays.size() * sizeof(RgHit), sent);
   DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
-  // A CPU device traces the caller's rays into the hits in place; copying
-  // both took about a seventh of the time of a Sponza Trace on PoCL.
+  // A CPU device traces the caller's rays into the hits in place: copying
+  // both would cost a good part of a trace there.
   const bool inPlace = d.info.type == "cpu";
   const size_t hitBytes = hits.size() * sizeof(RgHit);
   cl::Memory rayBuf = inPlace ? d.WrapHost(CL_MEM_READ_ONLY, rays.size_bytes(), rays.data())
