@@ -29,10 +29,13 @@ if [[ " $which " == *" asan "* ]]; then
   # process whose PoCL worker threads still run ("Tracer caught signal 11",
   # about 1 process in 100): the leak check runs on the robustness suite, whose
   # facade tests are the ones that load, render and release repeatedly.
+  # The low-memory tests run the console under ulimit -v, which an ASan binary
+  # cannot start under (its shadow memory reserves terabytes of address
+  # space): the normal suite runs them.
   (cd "$root/build-asan" && export RENDERGIRL_CACHE_DIR="$root/build-asan/kernel-cache" &&
     ASAN_OPTIONS="$ASAN_OPTIONS:detect_leaks=0" ctest --output-on-failure -j "${RG_TEST_JOBS:-2}" \
       -L "unit|device|render" -E "DeviceHits|DeviceWatertight|Sponza" &&
-    ctest --output-on-failure -j "${RG_TEST_JOBS:-2}" -L robustness)
+    ctest --output-on-failure -j "${RG_TEST_JOBS:-2}" -L robustness -E "LowMemory")
   echo "asan: tests ran in $((SECONDS - start)) s"
 fi
 

@@ -562,7 +562,9 @@ TEST(ObjLoader, JunkAndCompressedFilesAreErrors) {
       {junk, "junk.obj"},
       {"hello world\nthis is not an OBJ file\n", "junk.obj:1:"},
       {"<html><body>404</body></html>\n", "junk.obj:1:"}};
-  for (const auto& [content, value] : cases) {
+  for (const auto& c : cases) {
+    const std::string& content = c.first;  // a named copy: clang 14 cannot capture a structured binding
+    const char* value = c.second;
     Scene scene;
     const std::string message = ErrorMessage([&] { LoadObj(WriteTextFile(dir, "junk.obj", content), scene); });
     EXPECT_NE(message.find("junk.obj"), std::string::npos) << message;
