@@ -143,6 +143,16 @@ def counters_test():
     bad.intensity = -1.0
     ok, text = raises(lambda: s.set_lights([bad]), "intensity")
     check(ok, "a negative light intensity is refused by the core (%s)" % text)
+    # The console's validation, in the core: NaN and infinite values are refused too.
+    for value in (float("nan"), float("inf")):
+        bad.intensity = value
+        ok, text = raises(lambda: s.add_light(bad), "intensity")
+        check(ok, "a light intensity of %r is refused by the core (%s)" % (value, text))
+    ok, text = raises(lambda: s.set_world([float("nan"), 0.1, 0.1]), "world colour")
+    check(ok, "a NaN world colour is refused by the core (%s)" % text)
+    ok, text = raises(lambda: s.set_world([-1.0, 0.1, 0.1]), "world colour")
+    check(ok, "a negative world colour is refused by the core (%s)" % text)
+    check(s.counts["lights"] == 0, "the refused lights were not added")
 
     c6 = s.counters
     s.replace_mesh(mesh, pos * np.float32(0.5), tris, np.array([mi, mi], np.int32))
