@@ -24,6 +24,18 @@
 #include "support/io_test_util.h"
 #include "support/test_paths.h"
 
+// GCC names its sanitizers with macros, clang with __has_feature.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define RG_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define RG_TEST_SANITIZED 1
+#endif
+#endif
+#ifndef RG_TEST_SANITIZED
+#define RG_TEST_SANITIZED 0
+#endif
+
 namespace rg::test {
 namespace {
 
@@ -61,7 +73,7 @@ Outcome LoadInChild(const std::string& path, const ObjLoadOptions& options = {})
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::close(fds[0]);
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#if !RG_TEST_SANITIZED
     // A runaway read (the unfixed loader on /dev/zero) ends in bad_alloc at
     // 4 GiB instead of taking the host's memory. (Sanitizers reserve more.)
     const rlimit limit{4ull << 30, 4ull << 30};
@@ -207,7 +219,10 @@ TEST(RobustInputs, JunkIsAnErrorNamingTheFile) {
 
 TEST(RobustInputs, HugePolygonsKeepEveryTriangle) {
   const std::string dir = TempDir("robust_huge_polygon");
-  for (const uint32_t n : {256u, 4097u, 100000u}) {
+  // Under ASan, strtol's interceptor measures the rest of the line at every
+  // number tinyobjloader reads, so a 100k-vertex face line takes minutes there.
+  const uint32_t largest = RG_TEST_SANITIZED ? 20000u : 100000u;
+  for (const uint32_t n : {256u, 4097u, largest}) {
     std::string obj;
     obj.reserve(n * 24);
     for (uint32_t i = 0; i < n; ++i) obj += fmt::format("v {} {} 0\n", i % 1000, i / 1000 + (i % 7) * 0.01);
