@@ -18,9 +18,9 @@
 #include "support/run_program.h"
 #include "support/test_paths.h"
 
-#ifndef RG_CONSOLE_PATH
-#error "the low-memory tests need the rendergirl target"
-#endif
+// The cases run the console; a build without it (the ThreadSanitizer build)
+// has none of them.
+#ifdef RG_CONSOLE_PATH
 
 namespace rg::test {
 namespace {
@@ -144,3 +144,5 @@ INSTANTIATE_TEST_SUITE_P(Cases, LowMemoryImage,
 
 }  // namespace
 }  // namespace rg::test
+
+#endif  // RG_CONSOLE_PATH
