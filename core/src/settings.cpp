@@ -35,6 +35,16 @@ std::string BvhModeList(const char* separator) {
   return out;
 }
 
+const char* IntegratorName(Integrator integrator) {
+  return integrator == Integrator::Path ? "path" : "whitted";
+}
+
+Integrator ParseIntegrator(const std::string& name) {
+  if (name == "whitted") return Integrator::Whitted;
+  if (name == "path") return Integrator::Path;
+  throw Error(fmt::format("unknown integrator '{}' (expected path or whitted)", name));
+}
+
 BvhOptions BvhPreset(BvhMode mode, bool spatialSplits) {
   BvhOptions o;
   o.spatialSplits = spatialSplits;

@@ -40,6 +40,8 @@ struct RenderOptions {
   std::string device;
   std::string bvh = "sah";
   bool spatialSplits = false;
+  std::string integrator = "whitted";
+  bool noDefaultLight = false;
   std::string bvhLayout;     // empty: the preset's
   std::string mergeMeshes;   // "on", "off" or empty: the preset's
   std::string aov;
@@ -82,6 +84,14 @@ void AddSceneOptions(CLI::App* cmd, RenderOptions& o) {
                   "list (0,2 | gpu,cpu); DEVICE/N splits a CPU device into N sub-devices");
   cmd->add_option("--bvh", o.bvh, BvhModeList(" | ") + ": a preset over build, layout and merging")
       ->capture_default_str();
+  cmd->add_flag("--no-default-light", o.noDefaultLight,
+                "a scene without --light and without lights of its own stays unlit but by its emitters and the "
+                "world (default: a point light near the camera)");
+  cmd->add_option("--integrator", o.integrator,
+                  "whitted (hard shadows, mirrors, refraction: the fast preview) | path (path tracing: emissive "
+                  "surfaces, the world as environment light, indirect light)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"whitted", "path"}));
   cmd->add_option("--bvh-layout", o.bvhLayout,
                   "stackless | ordered | wide: how the trees are stored and walked (default: the preset's)");
   cmd->add_option("--merge-meshes", o.mergeMeshes,
@@ -112,6 +122,7 @@ Prepared Prepare(Session& session, const RenderOptions& o) {
   p.settings.spp = o.spp;
   p.settings.maxDepth = o.maxDepth;
   p.settings.bvh = ParseBvhMode(o.bvh);
+  p.settings.integrator = ParseIntegrator(o.integrator);
   p.settings.spatialSplits = o.spatialSplits;
   if (!o.bvhLayout.empty()) p.settings.bvhLayout = ParseBvhLayout(o.bvhLayout);
   if (!o.mergeMeshes.empty()) p.settings.mergeSingleUse = o.mergeMeshes == "on";
@@ -125,6 +136,7 @@ Prepared Prepare(Session& session, const RenderOptions& o) {
   if (!o.world.empty()) world = ParseVec3("--world", o.world);
 
   p.report = LoadScene(session, o);
+  session.SetDefaultLight(!o.noDefaultLight);
   const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
   Camera camera = session.FrameScene(o.fov, aspect);
   if (!o.cameraPos.empty()) camera.position = ParseVec3("--camera-pos", o.cameraPos);

@@ -743,6 +743,10 @@ PYBIND11_MODULE(_rendergirl, m) {
             s.mergeSingleUse = v.is_none() ? std::nullopt : std::optional(v.cast<bool>());
           },
           "untransformed single-use meshes share one bottom level (None: the preset's choice)")
+      .def_property(
+          "integrator", [](const RenderSettings& s) { return std::string(IntegratorName(s.integrator)); },
+          [](RenderSettings& s, const std::string& v) { s.integrator = ParseIntegrator(v); },
+          "'whitted' (the fast preview) or 'path' (path tracing)")
       .def_readwrite("spatial_splits", &RenderSettings::spatialSplits,
                      "bottom levels with spatial splits (SBVH): faster rays, slower build, the same hits")
       .def_property(

@@ -4,10 +4,17 @@
 #define RG_RENDER_H
 
 #include "rg_shade.h"
+#if defined(RG_WITH_PATH) || !defined(__OPENCL_VERSION__)
+#include "rg_path.h"
+#endif
 
-/* One sample of pixel (x, y): radiance along its stratified camera ray. */
+/* One sample of pixel (x, y): the path integrator's, or the Whitted shader's
+ * along its stratified camera ray. */
 RG_INLINE rg_float3 rg_render_sample(const RgSceneView* s, const RgShadeView* v, const RgRenderParams* p, rg_uint x,
                                      rg_uint y, rg_uint sample, RgRayCounts* counts) {
+#if defined(RG_WITH_PATH) || !defined(__OPENCL_VERSION__)
+  if (p->integrator == RG_INTEGRATOR_PATH) return rg_path_sample(s, v, p, x, y, sample, counts);
+#endif
   float sx, sy;
   rg_sample_position(x, y, sample, p->spp, p->seed, &sx, &sy);
   rg_float3 org = rg_make_float3(p->camera.px, p->camera.py, p->camera.pz);

@@ -23,7 +23,7 @@
 #ifndef RG_SAMPLER_H
 #define RG_SAMPLER_H
 
-#include "rg_compat.h"
+#include "rg_camera.h" /* rg_reverse_bits */
 
 #define RG_SOBOL_DIMS 8u
 #define RG_SOBOL_BITS 32u
@@ -124,7 +124,7 @@ static RG_CONSTANT const rg_uint rg_sobol_directions[RG_SOBOL_DIMS * RG_SOBOL_BI
 
 /* Integer hash (Wellons' "lowbias32"): a bijection of 32-bit integers with
  * good avalanche. */
-RG_INLINE rg_uint rg_hash(rg_uint x) {
+RG_INLINE rg_uint rg_hash_lowbias(rg_uint x) {
   x ^= x >> 16;
   x *= 0x7feb352du;
   x ^= x >> 15;
@@ -135,17 +135,9 @@ RG_INLINE rg_uint rg_hash(rg_uint x) {
 
 /* Derives an independent seed from a seed and a value. */
 RG_INLINE rg_uint rg_hash_combine(rg_uint seed, rg_uint v) {
-  return rg_hash(seed ^ (v + 0x9e3779b9u + (seed << 6) + (seed >> 2)));
+  return rg_hash_lowbias(seed ^ (v + 0x9e3779b9u + (seed << 6) + (seed >> 2)));
 }
 
-/* Written out: OpenCL C 1.2 has no bit-reversal built-in. */
-RG_INLINE rg_uint rg_reverse_bits(rg_uint x) {
-  x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
-  x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
-  x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
-  x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
-  return (x >> 16) | (x << 16);
-}
 
 /* Laine-Karras style permutation: adds, multiplications by odd constants and
  * x ^= x * even only carry information from lower bits to higher ones, so bit
@@ -201,7 +193,7 @@ RG_INLINE float rg_sobol_sample(rg_uint index, rg_uint dim, rg_uint seed) {
 
 /* Seed of one dimension index of one pixel. */
 RG_INLINE rg_uint rg_sample_dimension_seed(rg_uint pixel_seed, rg_uint dimension) {
-  return rg_hash_combine(pixel_seed, rg_hash(dimension ^ 0x5bd1e995u));
+  return rg_hash_combine(pixel_seed, rg_hash_lowbias(dimension ^ 0x5bd1e995u));
 }
 
 /* Shuffled, scrambled 2D sample (fixed point): sample `sample_index` of the

@@ -33,6 +33,11 @@
 #define RG_WIDE 4
 #define RG_WIDE_STACK_SIZE (3 * RG_STACK_SIZE)
 
+/* Integrators (RgRenderParams.integrator). The device program holds the path
+ * integrator only when built with RG_WITH_PATH (program_options.h). */
+#define RG_INTEGRATOR_WHITTED 0u
+#define RG_INTEGRATOR_PATH 1u
+
 /* Light types. */
 #define RG_LIGHT_POINT 0
 #define RG_LIGHT_SUN 1
@@ -200,7 +205,8 @@ typedef struct RgRenderParams {
   float world_r, world_g, world_b;
   float top_cond;   /* see RgSceneView.top_cond */
   float top_extent; /* see RgSceneView.top_extent */
-  float pad1, pad2, pad3;
+  rg_uint integrator; /* RG_INTEGRATOR_* */
+  float pad2, pad3;
 } RgRenderParams;
 
 #ifdef __cplusplus

@@ -344,6 +344,24 @@ TEST(ConsoleCli, BenchJsonQuotesAPathWithQuotesAndBackslashes) {
   }
 }
 
+// --integrator path renders through the path integrator (its own program):
+// with an emissive-free box lit by a point light it differs from the Whitted
+// image (indirect light), and an unknown name is refused before any work.
+TEST(ConsoleCli, IntegratorPathRendersAndBadNamesAreRefused) {
+  const std::string dir = test::TempDir("cli_integrator");
+  const std::string view = " --width 32 --height 32 --spp 4 --camera-pos 278,273,-800 --camera-target 278,273,0 "
+                           "--light point:278,500,280";
+  Result path = RunConsole("render " + Cornell() + " -o '" + dir + "/path.png' --integrator path" + view);
+  ASSERT_EQ(path.code, 0) << path.err;
+  Result whitted = RunConsole("render " + Cornell() + " -o '" + dir + "/whitted.png'" + view);
+  ASSERT_EQ(whitted.code, 0) << whitted.err;
+  EXPECT_NE(ReadWholeFile(dir + "/path.png"), ReadWholeFile(dir + "/whitted.png"));
+  Result bad = RunConsole("render " + Cornell() + " -o '" + dir + "/bad.png' --integrator photon" + view);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(FirstLine(bad.err).find("photon"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad.png"));
+}
+
 // The session's counters, as bench reports them: the warm-up builds every
 // mesh's level and uploads the scene once; the timed renders, which change
 // nothing, build and upload nothing.

@@ -421,7 +421,7 @@ Convergence MeasureConvergence(F f, double exact, int seeds) {
     const rg_uint n = 1u << k;
     double se = 0, re = 0;
     for (int s = 0; s < seeds; ++s) {
-      const rg_uint seed = rg_hash(static_cast<rg_uint>(s) + 1000u * k);
+      const rg_uint seed = rg_hash_lowbias(static_cast<rg_uint>(s) + 1000u * k);
       double sum = 0;
       for (rg_uint i = 0; i < n; ++i) {
         float u, v;

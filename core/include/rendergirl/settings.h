@@ -73,6 +73,16 @@ std::string DescribeBvh(const BvhOptions& options);
 /// with another layout than stackless, or with merging).
 void ValidateBvhOptions(const BvhOptions& options);
 
+/// How light is carried from the lights to the camera.
+enum class Integrator {
+  Whitted,  ///< the fast preview: hard shadows from point, spot and sun lights, mirrors, refraction, ambient world
+  Path,     ///< unidirectional path tracing over the Principled material model (docs/RENDERING.md)
+};
+/// "whitted" or "path".
+const char* IntegratorName(Integrator integrator);
+/// Parses an integrator name; throws rg::Error naming the value otherwise.
+Integrator ParseIntegrator(const std::string& name);
+
 /// AOV bits for RenderSettings::aovs.
 enum AovFlags : uint32_t {
   kAovNone = 0,
@@ -87,7 +97,8 @@ struct RenderSettings {
   uint32_t width = 800;
   uint32_t height = 600;
   uint32_t spp = 1;       ///< stratified samples per pixel
-  uint32_t maxDepth = 4;  ///< reflection/refraction bounces (0..kMaxDepth)
+  uint32_t maxDepth = 4;  ///< reflection/refraction bounces, or the path's bounces (0..kMaxDepth)
+  Integrator integrator = Integrator::Whitted;
   BvhMode bvh = BvhMode::Sah;  ///< the preset (BvhPreset), refined by the fields below
   /// Bottom levels with spatial splits (SBVH): fewer steps per ray, a slower
   /// build, more triangle entries; the same hits (SnapshotBuilder::Build).

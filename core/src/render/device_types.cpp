@@ -114,6 +114,7 @@ RgRenderParams MakeRenderParams(const SceneSnapshot& s, const RgCamera& camera, 
   p.world_b = s.world.z;
   p.top_cond = s.topCond;
   p.top_extent = s.topExtent;
+  p.integrator = settings.integrator == Integrator::Path ? RG_INTEGRATOR_PATH : RG_INTEGRATOR_WHITTED;
   return p;
 }
 

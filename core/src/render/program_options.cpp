@@ -55,6 +55,8 @@ uint32_t NvRegisterCap(const DeviceInfo& info, uint32_t kernelMode) {
   return kernelMode == RG_BVH_WIDE ? 88u : 72u;
 }
 
+std::string WithPathIntegrator(const std::string& options) { return options + " -DRG_WITH_PATH=1"; }
+
 std::string KernelBuildOptions(const DeviceInfo& info, uint32_t kernelMode) {
   const KernelOverrides overrides = GetKernelOverrides();
   std::string options = "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt";

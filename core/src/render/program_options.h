@@ -26,6 +26,10 @@ uint32_t NvRegisterCap(const DeviceInfo& info, uint32_t kernelMode);
 /// Every build option of the kernel program for `info` and kernel mode
 /// `kernelMode`; modes whose options are equal share one program.
 std::string KernelBuildOptions(const DeviceInfo& info, uint32_t kernelMode);
+/// The options with the path integrator compiled in (RG_WITH_PATH): programs
+/// that render with it are built apart, so a Whitted render's program holds
+/// none of its code.
+std::string WithPathIntegrator(const std::string& options);
 
 /// The build choices measurements vary, for the benchmark harness (rg_bench's
 /// --kernel-* options) and the tests that compare kernel paths bit for bit.

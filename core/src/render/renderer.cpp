@@ -178,9 +178,10 @@ struct DeviceSlot {
     return *programs.back();
   }
 
-  // The kernels for the uploaded scene's mode.
-  Kernels& K() {
-    const std::string options = KernelBuildOptions(info, scene.mode);
+  // The kernels for the uploaded scene's mode, with the path integrator when asked.
+  Kernels& K(bool path = false) {
+    std::string options = KernelBuildOptions(info, scene.mode);
+    if (path) options = WithPathIntegrator(options);
     for (auto& k : programs)
       if (k->options == options) return *k;
     return BuildKernels(options);
@@ -645,7 +646,7 @@ void Renderer::RenderBands(const SceneSnapshot& snapshot, const Camera& camera, 
     std::optional<Band> band;
     try {
       res.stats.uploadMs = d.UploadScene(snapshot, frameBytes, pixels * 16, res.uploaded);
-      DeviceSlot::Kernels& kern = d.K();  // after the upload: its mode picks the program
+      DeviceSlot::Kernels& kern = d.K(settings.integrator == Integrator::Path);  // after the upload: its mode picks the program
       cl::Memory accum = d.CreateBuffer(CL_MEM_READ_WRITE, pixels * 16);
       d.Fill(accum.Get(), pixels * 16);
       cl::Memory counters = d.CreateBuffer(CL_MEM_READ_WRITE, 16);
