@@ -55,3 +55,7 @@ fi
 if ! python3 -c 'import matplotlib' 2>/dev/null; then
   python3 -m pip install -q --disable-pip-version-check matplotlib
 fi
+
+# Mitsuba 3, the independent reference of the path integrator (tests/reference/,
+# docs/REFERENCE.md), in its own virtual environment.
+"$(dirname "${BASH_SOURCE[0]}")/install_mitsuba.sh" >/dev/null

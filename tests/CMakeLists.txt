@@ -46,3 +46,20 @@ foreach(suite gui blender robustness)
     add_subdirectory(${suite})
   endif()
 endforeach()
+
+# The path integrator against Mitsuba 3's cached converged images (label
+# reference; scripts/install_mitsuba.sh makes the environment it runs in).
+set(RG_MITSUBA_VENV "$ENV{HOME}/.cache/rendergirl/mitsuba-venv" CACHE PATH
+    "Mitsuba 3 virtual environment (scripts/install_mitsuba.sh)")
+if(TARGET rendergirl AND EXISTS "${RG_MITSUBA_VENV}/bin/python")
+  add_test(NAME reference.path_against_mitsuba
+    COMMAND ${RG_MITSUBA_VENV}/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/reference/compare_test.py
+            $<TARGET_FILE:rendergirl> ${CMAKE_CURRENT_BINARY_DIR}/reference)
+  add_test(NAME reference.mitsuba_orientation
+    COMMAND ${RG_MITSUBA_VENV}/bin/python ${CMAKE_CURRENT_SOURCE_DIR}/reference/mitsuba_render.py --check-orientation)
+  set_tests_properties(reference.path_against_mitsuba reference.mitsuba_orientation PROPERTIES
+    LABELS reference TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASS reference|orientation" FAIL_REGULAR_EXPRESSION
+    "CaseFailure|Traceback|FAIL")
+else()
+  message(STATUS "Reference tests: skipped (no Mitsuba environment at ${RG_MITSUBA_VENV})")
+endif()
