@@ -141,11 +141,8 @@ TEST(PathIntegrator, NoPixelIsNanOrInfinite) {
   }
 }
 
-// The device against the CPU run of the same headers: the same estimator, so
-// the same mean within noise (transcendental functions may round differently,
-// which changes individual paths).
-TEST(PathIntegrator, DeviceAgreesWithTheCpuRun) {
-  RG_REQUIRE_RENDERER(renderer);
+// The Cornell box under a point light below its ceiling, and the README's view into it.
+SceneSnapshot LitCornellBox() {
   Scene scene;
   LoadObj(BundledScene("cornell_box/cornell_box.obj"), scene);
   Light light;
@@ -153,8 +150,18 @@ TEST(PathIntegrator, DeviceAgreesWithTheCpuRun) {
   light.intensity = AutoPointIntensity(light.position, scene.WorldBounds());
   scene.AddLight(light);
   SnapshotBuilder builder;
-  const SceneSnapshot snap = builder.Build(scene, BvhMode::Sah);
-  const Camera camera{{278.0f, 273.0f, -800.0f}, {278.0f, 273.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 39.0f};
+  return builder.Build(scene, BvhMode::Sah);
+}
+
+Camera CornellView() { return Camera{{278.0f, 273.0f, -800.0f}, {278.0f, 273.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 39.0f}; }
+
+// The device against the CPU run of the same headers: the same estimator, so
+// the same mean within noise (transcendental functions may round differently,
+// which changes individual paths).
+TEST(PathIntegrator, DeviceAgreesWithTheCpuRun) {
+  RG_REQUIRE_RENDERER(renderer);
+  const SceneSnapshot snap = LitCornellBox();
+  const Camera camera = CornellView();
   const RenderSettings s = PathSettings(32, 16);
   const Frame device = renderer->Render(snap, camera, s);
   const Frame cpu = CpuRender(snap, camera, s);
@@ -168,15 +175,8 @@ TEST(PathIntegrator, DeviceAgreesWithTheCpuRun) {
 // with the sample count (no bias from the count).
 TEST(PathIntegrator, ErrorFallsWithTheSampleCount) {
   RG_REQUIRE_RENDERER(renderer);
-  Scene scene;
-  LoadObj(BundledScene("cornell_box/cornell_box.obj"), scene);
-  Light light;
-  light.position = {278.0f, 500.0f, 280.0f};
-  light.intensity = AutoPointIntensity(light.position, scene.WorldBounds());
-  scene.AddLight(light);
-  SnapshotBuilder builder;
-  const SceneSnapshot snap = builder.Build(scene, BvhMode::Sah);
-  const Camera camera{{278.0f, 273.0f, -800.0f}, {278.0f, 273.0f, 0.0f}, {0.0f, 1.0f, 0.0f}, 39.0f};
+  const SceneSnapshot snap = LitCornellBox();
+  const Camera camera = CornellView();
   const Frame converged = renderer->Render(snap, camera, PathSettings(24, 1024));
   std::vector<double> logN, logE;
   for (uint32_t n : {4u, 16u, 64u}) {
