@@ -19,7 +19,8 @@
 #define RG_PATH_RR_START 3u
 
 /* An MTL material as the path tracer reads it (docs/BSDF.md): Kd the base
- * colour, Ns the roughness by Blender's OBJ importer's formula, Ks's mean the
+ * colour, Pr the roughness (without it Ns, by Blender's OBJ importer's
+ * formula; glass, illum 7, is smooth), Pm the metallic weight, Ks's mean the
  * specular level, Ni the IOR, the refracted weight the transmission, Ke the
  * emission. `front`: the ray arrives on the side the winding faces; the frame
  * faces the ray, so from behind the IOR is inverted. */
@@ -27,8 +28,13 @@ RG_INLINE RgPrincipled rg_material_principled(RG_GLOBAL const RgMaterial* m, int
   RgPrincipled p = rg_principled_default();
   p.base_color = rg_make_float3(m->kd_r, m->kd_g, m->kd_b);
   p.emission = rg_make_float3(m->ke_r, m->ke_g, m->ke_b);
-  p.metallic = 0.0f;
-  p.roughness = 1.0f - rg_sqrt(rg_clampf(m->ns, 0.0f, 1000.0f) * 1e-3f);
+  p.metallic = rg_clampf(m->metallic, 0.0f, 1.0f);
+  if (m->roughness >= 0.0f)
+    p.roughness = rg_clampf(m->roughness, 0.0f, 1.0f);
+  else if (m->illum == 7u)
+    p.roughness = 0.0f;
+  else
+    p.roughness = 1.0f - rg_sqrt(rg_clampf(m->ns, 0.0f, 1000.0f) * 1e-3f);
   p.specular_ior_level = rg_clampf((m->ks_r + m->ks_g + m->ks_b) * (1.0f / 3.0f), 0.0f, 1.0f);
   const float ior = m->ni > 0.0f ? m->ni : 1.5f;
   p.ior = front ? ior : 1.0f / ior;

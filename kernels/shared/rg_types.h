@@ -139,6 +139,9 @@ typedef struct RgMaterial {
   float reflectivity; /* mirror weight, from Ks when illum asks for reflection */
   float transmission; /* refracted weight, from 1 - d when illum asks for it */
   rg_uint fresnel;    /* 1: weights follow Schlick's Fresnel term */
+  float roughness;    /* Pr, 0..1; < 0: absent */
+  float metallic;     /* Pm, 0..1 */
+  float pad0, pad1;
 } RgMaterial;
 
 typedef struct RgLight {
@@ -225,7 +228,8 @@ static_assert(sizeof(RgFace) == 16 && offsetof(RgFace, material) == 12, "RgFace 
 static_assert(sizeof(RgMesh) == 16, "RgMesh layout");
 static_assert(sizeof(RgInstance) == 112 && offsetof(RgInstance, o2w) == 48 && offsetof(RgInstance, mesh) == 96,
               "RgInstance layout");
-static_assert(sizeof(RgMaterial) == 64 && offsetof(RgMaterial, illum) == 48, "RgMaterial layout");
+static_assert(sizeof(RgMaterial) == 80 && offsetof(RgMaterial, illum) == 48 && offsetof(RgMaterial, roughness) == 64,
+              "RgMaterial layout");
 static_assert(sizeof(RgLight) == 64 && offsetof(RgLight, cos_inner) == 44, "RgLight layout");
 static_assert(sizeof(RgCamera) == 64 && offsetof(RgCamera, width) == 12 && offsetof(RgCamera, ux) == 48,
               "RgCamera layout");

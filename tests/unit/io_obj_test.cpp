@@ -368,6 +368,25 @@ TEST(ObjLoader, MissingMtlIsAWarning) {
   EXPECT_EQ(logged[0], report.warnings[0]);
 }
 
+// MTL's PBR extension: Pr and Pm are read (clamped to 0..1); without them the
+// roughness stays absent (< 0), for the path tracer to derive from Ns.
+TEST(ObjLoader, PbrRoughnessAndMetallicAreRead) {
+  const std::string dir = test::TempDir("obj_mtl_pbr");
+  WriteTextFile(dir, "pbr.mtl", "newmtl metal\nKd 0.9 0.6 0.2\nPr 0.3\nPm 1\nnewmtl plain\nKd 0.5\nNs 10\n"
+                                "newmtl wild\nPr 7\nPm -2\n");
+  const std::string path = WriteTextFile(
+      dir, "pbr.obj", "mtllib pbr.mtl\n" + std::string(kSquare) + "usemtl metal\nf 1 2 3\nusemtl plain\nf 1 3 4\n");
+  Scene scene;
+  LoadObj(path, scene);
+  ASSERT_EQ(scene.Materials().size(), 4u);
+  EXPECT_FLOAT_EQ(scene.Materials()[1].roughness, 0.3f);
+  EXPECT_FLOAT_EQ(scene.Materials()[1].metallic, 1.0f);
+  EXPECT_LT(scene.Materials()[2].roughness, 0.0f) << "absent";
+  EXPECT_FLOAT_EQ(scene.Materials()[2].metallic, 0.0f);
+  EXPECT_FLOAT_EQ(scene.Materials()[3].roughness, 1.0f) << "clamped";
+  EXPECT_FLOAT_EQ(scene.Materials()[3].metallic, 0.0f) << "clamped";
+}
+
 TEST(ObjLoader, UndefinedMaterialIsAWarning) {
   const std::string dir = test::TempDir("obj_undefined_mtl");
   WriteTextFile(dir, "one.mtl", "newmtl one\nKd 1 1 1\n");

@@ -21,6 +21,8 @@ struct Material {
   float d = 1.0f;             ///< dissolve (d): 1 opaque; 1 - d is transmitted when illum allows it
   float ni = 1.5f;            ///< index of refraction (Ni)
   int illum = 2;              ///< MTL illumination model 0..10
+  float roughness = -1.0f;    ///< Pr (MTL's PBR extension), 0..1; < 0: absent (the path tracer derives it from Ns)
+  float metallic = 0.0f;      ///< Pm (MTL's PBR extension), 0..1
 };
 
 /// A light source. Intensity scales colour: point and spot lights fall off

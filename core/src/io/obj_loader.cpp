@@ -362,7 +362,7 @@ void RefuseNul(const std::string& path, size_t line, std::string_view raw) {
 struct MtlRecord {
   std::string name;
   std::optional<Vec3> kd, ks, ke;
-  std::optional<float> ns, d, tr, ni;
+  std::optional<float> ns, d, tr, ni, pr, pm;
   std::optional<int> illum;
 };
 
@@ -411,6 +411,10 @@ class MtlValidator {
         current.ns = Scalar(tokens, raw);
       else if (key == "Ni")
         current.ni = Scalar(tokens, raw);
+      else if (key == "Pr")
+        current.pr = Scalar(tokens, raw);
+      else if (key == "Pm")
+        current.pm = Scalar(tokens, raw);
       else if (key == "d")
         current.d = Scalar(tokens, raw);
       else if (key == "Tr")
@@ -777,6 +781,8 @@ Material ToMaterial(const tinyobj::material_t& t, const MtlRecord* record) {
   if (record->ns) m.ns = *record->ns;
   if (record->ni) m.ni = *record->ni;
   if (record->illum) m.illum = *record->illum;
+  if (record->pr) m.roughness = std::clamp(*record->pr, 0.0f, 1.0f);
+  if (record->pm) m.metallic = std::clamp(*record->pm, 0.0f, 1.0f);
   // As in tinyobjloader: d wins over Tr, and Tr is 1 - d.
   if (record->d)
     m.d = *record->d;

@@ -35,6 +35,8 @@ RgMaterial ToDeviceMaterial(const Material& m) {
   d.transmission = refracts ? 1.0f - d.dissolve : 0.0f;
   if (illum == 7 && d.transmission == 0.0f) d.transmission = 1.0f;  // illum 7 is glass even without d
   d.fresnel = (illum == 5 || illum == 7) ? 1u : 0u;
+  d.roughness = m.roughness < 0.0f ? -1.0f : std::fmin(m.roughness, 1.0f);
+  d.metallic = std::fmin(std::fmax(m.metallic, 0.0f), 1.0f);
   return d;
 }
 
