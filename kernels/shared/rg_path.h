@@ -39,6 +39,9 @@ RG_INLINE RgPrincipled rg_material_principled(RG_GLOBAL const RgMaterial* m, int
   const float ior = m->ni > 0.0f ? m->ni : 1.5f;
   p.ior = front ? ior : 1.0f / ior;
   p.transmission = rg_clampf(m->transmission, 0.0f, 1.0f);
+  /* The Principled glass is tinted by the base colour; MTL tints glass with
+   * Tf, not Kd (often 0 on glass), so refracting materials pass white light. */
+  if (p.transmission > 0.0f) p.base_color = rg_make_float3(1.0f, 1.0f, 1.0f);
   return p;
 }
 

@@ -15,7 +15,7 @@ Budgets, and why:
   under 0.5% in the Cornell box (albedos at most 0.73).
 - The per-pixel relative RMSE (docs/REFERENCE.md's formula, epsilon 0.01) at the highest
   count under a stated budget, about 1.5 times what was measured here (Cornell box 0.134,
-  metal spheres 0.053 at 1024 spp). Emitters are only reached by BSDF sampling today, so
+  metal spheres 0.053, glass sphere 0.141 at 1024 spp). Emitters are only reached by BSDF sampling today, so
   the Cornell box is noisy.
 - The fitted slope of log error against log spp between -0.75 and -0.3: about 1/sqrt(N),
   which an integrator with a bias, or one whose noise does not fall, fails.
@@ -44,10 +44,9 @@ CASES = {
     "furnace_diffuse": ([16, 64], 0.05),
     "cornell_emissive": ([64, 256, 1024], 0.20),
     "metal_spheres": ([64, 256, 1024], 0.08),
+    "glass_sphere": ([64, 256, 1024], 0.21),
 }
-# Not compared yet: glass_sphere renders 14% darker than Mitsuba's in mean
-# luminance (an open defect, docs/RENDERING.md); veach_mis needs sampling of
-# emitters to converge in a test's time.
+# Not compared yet: veach_mis needs sampling of emitters to converge in a test's time.
 EPSILON = 0.01
 failures: list[str] = []
 
