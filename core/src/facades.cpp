@@ -82,8 +82,12 @@ Frame RenderGirlShared::Render(const RenderSettings& settings, const ProgressFn&
   return SharedSession().Render(settings, progress);
 }
 
-void RenderGirlShared::Cancel() { SharedSession().Cancel(); }
+void RenderGirlShared::Cancel() {
+  SharedSession().Cancel();
+}
 
-float RenderGirlShared::Progress() const { return SharedSession().Progress(); }
+float RenderGirlShared::Progress() const {
+  return SharedSession().Progress();
+}
 
 }  // namespace rg

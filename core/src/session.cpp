@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
+#include <fmt/format.h>
 #include <rendergirl/defaults.h>
 #include <rendergirl/error.h>
 #include <rendergirl/log.h>
@@ -6,19 +7,19 @@
 #include <rendergirl/session.h>
 #include <rendergirl/snapshot.h>
 
-#include "device/cl_handle.h"
-
-#include <fmt/format.h>
-
 #include <atomic>
 #include <mutex>
 #include <new>
 #include <thread>
 
+#include "device/cl_handle.h"
+
 namespace rg {
 namespace {
 
-std::string MiB(uint64_t bytes) { return fmt::format("{} MiB", bytes >> 20); }
+std::string MiB(uint64_t bytes) {
+  return fmt::format("{} MiB", bytes >> 20);
+}
 
 // Host memory a render of `settings` allocates: the Frame's colour and AOV
 // arrays, and for each CPU device (PoCL keeps its buffers in host memory)
@@ -348,11 +349,17 @@ std::vector<double> Session::TimeTraceOnly(const RenderSettings& settings, uint3
   return s.renderer.TimeTraceOnly(s.snapshot, camera, settings, repeat);
 }
 
-void Session::Cancel() { m_impl->renderer.Cancel(); }
+void Session::Cancel() {
+  m_impl->renderer.Cancel();
+}
 
-void Session::ResetCancel() { m_impl->renderer.ResetCancel(); }
+void Session::ResetCancel() {
+  m_impl->renderer.ResetCancel();
+}
 
-float Session::Progress() const { return m_impl->progress.load(); }
+float Session::Progress() const {
+  return m_impl->progress.load();
+}
 
 RenderStats Session::LastStats() const {
   const auto lock = m_impl->Lock("LastStats");
@@ -371,6 +378,8 @@ SessionCounters Session::Counters() const {
   return c;
 }
 
-Renderer& Session::GetRenderer() { return m_impl->renderer; }
+Renderer& Session::GetRenderer() {
+  return m_impl->renderer;
+}
 
 }  // namespace rg

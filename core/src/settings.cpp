@@ -1,10 +1,9 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
+#include <fmt/format.h>
 #include <rendergirl/error.h>
 #include <rendergirl/settings.h>
 
 #include "../../kernels/shared/rg_types.h"
-
-#include <fmt/format.h>
 
 namespace rg {
 
@@ -12,10 +11,14 @@ static_assert(kMaxDepth == RG_MAX_DEPTH_LIMIT, "limits.h and the kernels' path s
 
 const char* BvhModeName(BvhMode mode) {
   switch (mode) {
-    case BvhMode::Paper: return "paper";
-    case BvhMode::Sah: return "sah";
-    case BvhMode::Ordered: return "ordered";
-    case BvhMode::Wide: return "wide";
+    case BvhMode::Paper:
+      return "paper";
+    case BvhMode::Sah:
+      return "sah";
+    case BvhMode::Ordered:
+      return "ordered";
+    case BvhMode::Wide:
+      return "wide";
   }
   return "sah";
 }
@@ -49,19 +52,32 @@ BvhOptions BvhPreset(BvhMode mode, bool spatialSplits) {
   BvhOptions o;
   o.spatialSplits = spatialSplits;
   switch (mode) {
-    case BvhMode::Paper: o.build = BvhBuild::Paper; o.spatialSplits = false; break;
-    case BvhMode::Sah: break;
-    case BvhMode::Ordered: o.layout = BvhLayout::Ordered; o.mergeSingleUse = true; break;
-    case BvhMode::Wide: o.layout = BvhLayout::Wide; o.mergeSingleUse = true; break;
+    case BvhMode::Paper:
+      o.build = BvhBuild::Paper;
+      o.spatialSplits = false;
+      break;
+    case BvhMode::Sah:
+      break;
+    case BvhMode::Ordered:
+      o.layout = BvhLayout::Ordered;
+      o.mergeSingleUse = true;
+      break;
+    case BvhMode::Wide:
+      o.layout = BvhLayout::Wide;
+      o.mergeSingleUse = true;
+      break;
   }
   return o;
 }
 
 const char* BvhLayoutName(BvhLayout layout) {
   switch (layout) {
-    case BvhLayout::Stackless: return "stackless";
-    case BvhLayout::Ordered: return "ordered";
-    case BvhLayout::Wide: return "wide";
+    case BvhLayout::Stackless:
+      return "stackless";
+    case BvhLayout::Ordered:
+      return "ordered";
+    case BvhLayout::Wide:
+      return "wide";
   }
   return "stackless";
 }
@@ -93,10 +109,14 @@ BvhOptions RenderSettings::Bvh() const {
 }
 
 void RenderSettings::SetBvh(const BvhOptions& o) {
-  if (o.build == BvhBuild::Paper) bvh = BvhMode::Paper;
-  else if (o.layout == BvhLayout::Ordered) bvh = BvhMode::Ordered;
-  else if (o.layout == BvhLayout::Wide) bvh = BvhMode::Wide;
-  else bvh = BvhMode::Sah;
+  if (o.build == BvhBuild::Paper)
+    bvh = BvhMode::Paper;
+  else if (o.layout == BvhLayout::Ordered)
+    bvh = BvhMode::Ordered;
+  else if (o.layout == BvhLayout::Wide)
+    bvh = BvhMode::Wide;
+  else
+    bvh = BvhMode::Sah;
   spatialSplits = o.spatialSplits;
   const BvhOptions preset = BvhPreset(bvh, spatialSplits);
   bvhLayout = o.layout == preset.layout ? std::nullopt : std::optional(o.layout);
@@ -106,7 +126,8 @@ void RenderSettings::SetBvh(const BvhOptions& o) {
 void ValidateSettings(const RenderSettings& s) {
   if (s.width == 0 || s.height == 0)
     throw Error(fmt::format("image size {}x{} is empty: width and height must be at least 1", s.width, s.height));
-  if (s.width > kMaxImageSide || s.height > kMaxImageSide || static_cast<uint64_t>(s.width) * s.height > kMaxImagePixels)
+  if (s.width > kMaxImageSide || s.height > kMaxImageSide ||
+      static_cast<uint64_t>(s.width) * s.height > kMaxImagePixels)
     throw Error(fmt::format("image size {}x{} is too large (at most {} per side and {} pixels)", s.width, s.height,
                             kMaxImageSide, kMaxImagePixels));
   if (s.spp == 0 || s.spp > kMaxSamplesPerPixel)

@@ -68,7 +68,8 @@ RG_INLINE rg_float3 rg_path_radiance(const RgSceneView* s, const RgShadeView* v,
 
     /* Next-event estimation of one light, picked uniformly. */
     if (v->light_count > 0u) {
-      const float pick = rg_sample_1d(pixel_seed, sample, rg_sample_bounce_dimension(bounce, RG_SAMPLE_SLOT_LIGHT_SELECT));
+      const float pick =
+          rg_sample_1d(pixel_seed, sample, rg_sample_bounce_dimension(bounce, RG_SAMPLE_SLOT_LIGHT_SELECT));
       rg_uint index = (rg_uint)(pick * (float)v->light_count);
       if (index >= v->light_count) index = v->light_count - 1u;
       rg_float3 wi, e;

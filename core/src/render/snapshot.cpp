@@ -1,17 +1,16 @@
 // SPDX-License-Identifier: LGPL-3.0-or-later
+#include <fmt/format.h>
 #include <rendergirl/error.h>
 #include <rendergirl/log.h>
 #include <rendergirl/snapshot.h>
-
-#include "bvh/bvh_builder.h"
-
-#include <fmt/format.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
+
+#include "bvh/bvh_builder.h"
 
 namespace rg {
 
@@ -63,9 +62,12 @@ uint32_t SceneSnapshot::TopCount() const {
 uint32_t SceneSnapshot::KernelMode() const {
   if (bvh.build == BvhBuild::Paper) return RG_BVH_PAPER;
   switch (bvh.layout) {
-    case BvhLayout::Stackless: return RG_BVH_SAH;
-    case BvhLayout::Ordered: return RG_BVH_ORDERED;
-    case BvhLayout::Wide: return RG_BVH_WIDE;
+    case BvhLayout::Stackless:
+      return RG_BVH_SAH;
+    case BvhLayout::Ordered:
+      return RG_BVH_ORDERED;
+    case BvhLayout::Wide:
+      return RG_BVH_WIDE;
   }
   return RG_BVH_SAH;
 }
@@ -80,7 +82,7 @@ uint64_t NewContentId() {
 struct SnapshotBuilder::LevelState {
   uint64_t id = NewContentId();
   std::vector<std::shared_ptr<CachedMesh>> levels;  // per scene mesh; null for merged ones
-  std::shared_ptr<CachedMesh> merged;              // the merged level, or null
+  std::shared_ptr<CachedMesh> merged;               // the merged level, or null
   std::vector<uint32_t> mergedInstances;
 };
 
@@ -124,8 +126,8 @@ void SnapshotBuilder::Update(const Scene& scene, const BvhOptions& asked, SceneS
   choice.spatialSplits = spatial;
   for (size_t i = 0; i < instances.size(); ++i)
     if (instances[i].mesh >= meshes.size())
-      throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i,
-                              instances[i].name, instances[i].mesh, meshes.size()));
+      throw Error(fmt::format("instance {} ('{}') refers to mesh {}, but the scene has {} meshes", i, instances[i].name,
+                              instances[i].mesh, meshes.size()));
 
   // Merging: untransformed instances of meshes drawn once (the objects of an
   // OBJ file) share one bottom level, so rays are not sorted through a top
@@ -159,221 +161,222 @@ void SnapshotBuilder::Update(const Scene& scene, const BvhOptions& asked, SceneS
   stats.buildMs = 0.0;
 
   if (geometryChanged) {
-  // The snapshot's bounds; spatial splits also weigh overlap against the
-  // scene's size (bvh::BuildBottomLevel).
-  snap.bounds = scene.WorldBounds();
-  const float sceneArea = spatial ? 0.5f * snap.bounds.Area() : 0.0f;  // half area, as the builder weighs it
-  const bvh::BlasSplit split = spatial ? bvh::BlasSplit::SahSpatial : bvh::BlasSplit::Sah;
-  // Cache keys: the build (paper levels are bare triangle lists), the merged
-  // level apart, and levels with spatial splits apart from those without.
-  const auto levelKey = [&](int kind) { return kind + (spatial ? 16 : 0); };
-  const int meshLevelKind = sah ? 1 : 0, mergedLevelKind = 2;
-  auto state = std::make_unique<LevelState>();
-  state->mergedInstances = merged;
-  std::vector<char> meshMerged(meshes.size(), 0);
-  for (uint32_t i : merged) meshMerged[instances[i].mesh] = 1;
-  state->levels.reserve(meshes.size());
-  for (uint32_t m = 0; m < meshes.size(); ++m) {
-    const Mesh& mesh = meshes[m];
-    if (meshMerged[m]) {  // reached only through the merged level
-      state->levels.push_back(nullptr);
-      continue;
+    // The snapshot's bounds; spatial splits also weigh overlap against the
+    // scene's size (bvh::BuildBottomLevel).
+    snap.bounds = scene.WorldBounds();
+    const float sceneArea = spatial ? 0.5f * snap.bounds.Area() : 0.0f;  // half area, as the builder weighs it
+    const bvh::BlasSplit split = spatial ? bvh::BlasSplit::SahSpatial : bvh::BlasSplit::Sah;
+    // Cache keys: the build (paper levels are bare triangle lists), the merged
+    // level apart, and levels with spatial splits apart from those without.
+    const auto levelKey = [&](int kind) { return kind + (spatial ? 16 : 0); };
+    const int meshLevelKind = sah ? 1 : 0, mergedLevelKind = 2;
+    auto state = std::make_unique<LevelState>();
+    state->mergedInstances = merged;
+    std::vector<char> meshMerged(meshes.size(), 0);
+    for (uint32_t i : merged) meshMerged[instances[i].mesh] = 1;
+    state->levels.reserve(meshes.size());
+    for (uint32_t m = 0; m < meshes.size(); ++m) {
+      const Mesh& mesh = meshes[m];
+      if (meshMerged[m]) {  // reached only through the merged level
+        state->levels.push_back(nullptr);
+        continue;
+      }
+      std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, levelKey(meshLevelKind)}];
+      if (!cached || cached->version != mesh.version) {
+        const auto start = Clock::now();
+        const auto tris = allTriangles.subspan(mesh.firstTriangle, mesh.triangleCount);
+        auto entry = std::make_shared<CachedMesh>();
+        entry->version = mesh.version;
+        entry->level = sah ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, split, sceneArea)
+                           : bvh::GatherTriangles(vertices, tris, mesh.firstTriangle);
+        cached = std::move(entry);
+        ++stats.meshesRebuilt;
+        building += Clock::now() - start;
+      }
+      state->levels.push_back(cached);
     }
-    std::shared_ptr<CachedMesh>& cached = m_cache[{scene.Uid(), m, levelKey(meshLevelKind)}];
-    if (!cached || cached->version != mesh.version) {
-      const auto start = Clock::now();
-      const auto tris = allTriangles.subspan(mesh.firstTriangle, mesh.triangleCount);
-      auto entry = std::make_shared<CachedMesh>();
-      entry->version = mesh.version;
-      entry->level = sah ? bvh::BuildBottomLevel(vertices, tris, mesh.firstTriangle, split, sceneArea)
-                         : bvh::GatherTriangles(vertices, tris, mesh.firstTriangle);
-      cached = std::move(entry);
-      ++stats.meshesRebuilt;
-      building += Clock::now() - start;
-    }
-    state->levels.push_back(cached);
-  }
 
-  if (!merged.empty()) {
-    uint64_t key = 1469598103934665603ull;
-    for (uint32_t i : merged) {
-      for (uint64_t v : {static_cast<uint64_t>(i), static_cast<uint64_t>(instances[i].mesh),
-                         meshes[instances[i].mesh].version})
-        key = (key ^ v) * 1099511628211ull;
-    }
-    std::shared_ptr<CachedMesh>& cached =
-        m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), levelKey(mergedLevelKind)}];
-    if (!cached || cached->version != key) {
-      const auto start = Clock::now();
-      std::vector<Triangle> tris;
-      std::vector<uint32_t> globalId, owner;
+    if (!merged.empty()) {
+      uint64_t key = 1469598103934665603ull;
       for (uint32_t i : merged) {
-        const Mesh& mesh = meshes[instances[i].mesh];
-        for (uint32_t k = 0; k < mesh.triangleCount; ++k) {
-          tris.push_back(allTriangles[mesh.firstTriangle + k]);
-          globalId.push_back(mesh.firstTriangle + k);
-          owner.push_back(i);
+        for (uint64_t v :
+             {static_cast<uint64_t>(i), static_cast<uint64_t>(instances[i].mesh), meshes[instances[i].mesh].version})
+          key = (key ^ v) * 1099511628211ull;
+      }
+      std::shared_ptr<CachedMesh>& cached =
+          m_cache[{scene.Uid(), std::numeric_limits<uint32_t>::max(), levelKey(mergedLevelKind)}];
+      if (!cached || cached->version != key) {
+        const auto start = Clock::now();
+        std::vector<Triangle> tris;
+        std::vector<uint32_t> globalId, owner;
+        for (uint32_t i : merged) {
+          const Mesh& mesh = meshes[instances[i].mesh];
+          for (uint32_t k = 0; k < mesh.triangleCount; ++k) {
+            tris.push_back(allTriangles[mesh.firstTriangle + k]);
+            globalId.push_back(mesh.firstTriangle + k);
+            owner.push_back(i);
+          }
         }
+        auto entry = std::make_shared<CachedMesh>();
+        entry->version = key;
+        entry->level = bvh::BuildBottomLevel(vertices, tris, 0, split);
+        for (RgTriangle& t : entry->level.triangles) {
+          const uint32_t local = t.id;
+          t.id = globalId[local];
+          t.instance = owner[local];
+        }
+        cached = std::move(entry);
+        ++stats.meshesRebuilt;
+        building += Clock::now() - start;
       }
-      auto entry = std::make_shared<CachedMesh>();
-      entry->version = key;
-      entry->level = bvh::BuildBottomLevel(vertices, tris, 0, split);
-      for (RgTriangle& t : entry->level.triangles) {
-        const uint32_t local = t.id;
-        t.id = globalId[local];
-        t.instance = owner[local];
+      state->merged = cached;
+    }
+
+    // The levels the snapshot holds: every mesh's (an empty range for merged
+    // ones, so mesh indices stay those of the scene), then the merged one.
+    std::vector<const bvh::BottomLevel*> used;
+    for (const auto& level : state->levels) used.push_back(level ? &level->level : nullptr);
+    if (state->merged) used.push_back(&state->merged->level);
+    uint64_t references = 0, distinctTriangles = 0;
+    for (const bvh::BottomLevel* level : used)
+      if (level) {
+        references += level->triangles.size();
+        distinctTriangles += level->keptTriangles;
       }
-      cached = std::move(entry);
-      ++stats.meshesRebuilt;
-      building += Clock::now() - start;
+    snap.bottomNodes.clear();
+    snap.bottomPairs.clear();
+    snap.bottomQuads.clear();
+    snap.triangles.clear();
+    snap.meshes.clear();
+    stats.leaves = 0;
+    stats.maxDepth = 0;
+    stats.skippedDegenerate = stats.skippedNonFinite = stats.skippedOutOfRange = 0;
+    stats.bottomSahCost = 0.0;
+    snap.meshes.reserve(used.size());
+    snap.triangles.reserve(references);
+    for (const bvh::BottomLevel* level : used) {
+      if (!level) {
+        snap.meshes.push_back(RgMesh{0, 0, 0, 0});
+        continue;
+      }
+      RgMesh rgMesh{0, 0, static_cast<rg_uint>(snap.triangles.size()), static_cast<rg_uint>(level->triangles.size())};
+      if (choice.layout == BvhLayout::Wide) {
+        std::vector<RgBvhQuad> quads = bvh::ToQuads(level->nodes);
+        rgMesh.node_offset = static_cast<rg_uint>(snap.bottomQuads.size());
+        rgMesh.node_count = static_cast<rg_uint>(quads.size());
+        snap.bottomQuads.insert(snap.bottomQuads.end(), quads.begin(), quads.end());
+      } else if (ordered) {
+        std::vector<RgBvhPair> pairs = bvh::ToPairs(level->nodes, false);
+        rgMesh.node_offset = static_cast<rg_uint>(snap.bottomPairs.size());
+        rgMesh.node_count = static_cast<rg_uint>(pairs.size());
+        snap.bottomPairs.insert(snap.bottomPairs.end(), pairs.begin(), pairs.end());
+      } else {
+        rgMesh.node_offset = static_cast<rg_uint>(snap.bottomNodes.size());
+        rgMesh.node_count = static_cast<rg_uint>(level->nodes.size());
+        snap.bottomNodes.insert(snap.bottomNodes.end(), level->nodes.begin(), level->nodes.end());
+      }
+      snap.meshes.push_back(rgMesh);
+      snap.triangles.insert(snap.triangles.end(), level->triangles.begin(), level->triangles.end());
+      stats.leaves += level->leaves;
+      stats.maxDepth = std::max(stats.maxDepth, level->maxDepth);
+      stats.skippedDegenerate += level->skippedDegenerate;
+      stats.skippedNonFinite += level->skippedNonFinite;
+      stats.skippedOutOfRange += level->skippedOutOfRange;
+      if (references > 0)
+        stats.bottomSahCost +=
+            level->sahCost * static_cast<double>(level->triangles.size()) / static_cast<double>(references);
     }
-    state->merged = cached;
-  }
+    stats.bottomNodes = choice.layout == BvhLayout::Wide
+                            ? snap.bottomQuads.size()
+                            : (ordered ? snap.bottomPairs.size() : snap.bottomNodes.size());
+    stats.triangles = distinctTriangles;
+    stats.references = snap.triangles.size();
 
-  // The levels the snapshot holds: every mesh's (an empty range for merged
-  // ones, so mesh indices stay those of the scene), then the merged one.
-  std::vector<const bvh::BottomLevel*> used;
-  for (const auto& level : state->levels) used.push_back(level ? &level->level : nullptr);
-  if (state->merged) used.push_back(&state->merged->level);
-  uint64_t references = 0, distinctTriangles = 0;
-  for (const bvh::BottomLevel* level : used)
-    if (level) {
-      references += level->triangles.size();
-      distinctTriangles += level->keptTriangles;
+    const std::vector<Triangle>& sceneTriangles = scene.Triangles();
+    snap.faces.resize(sceneTriangles.size());
+    for (size_t i = 0; i < sceneTriangles.size(); ++i) {
+      const Triangle& t = sceneTriangles[i];
+      snap.faces[i] = RgFace{t.n[0], t.n[1], t.n[2], t.material};
     }
-  snap.bottomNodes.clear();
-  snap.bottomPairs.clear();
-  snap.bottomQuads.clear();
-  snap.triangles.clear();
-  snap.meshes.clear();
-  stats.leaves = 0;
-  stats.maxDepth = 0;
-  stats.skippedDegenerate = stats.skippedNonFinite = stats.skippedOutOfRange = 0;
-  stats.bottomSahCost = 0.0;
-  snap.meshes.reserve(used.size());
-  snap.triangles.reserve(references);
-  for (const bvh::BottomLevel* level : used) {
-    if (!level) {
-      snap.meshes.push_back(RgMesh{0, 0, 0, 0});
-      continue;
+    const std::vector<Vec3>& normals = scene.Normals();
+    snap.normals.resize(normals.size() * 4);
+    for (size_t i = 0; i < normals.size(); ++i) {
+      snap.normals[4 * i + 0] = normals[i].x;
+      snap.normals[4 * i + 1] = normals[i].y;
+      snap.normals[4 * i + 2] = normals[i].z;
+      snap.normals[4 * i + 3] = 0.0f;
     }
-    RgMesh rgMesh{0, 0, static_cast<rg_uint>(snap.triangles.size()), static_cast<rg_uint>(level->triangles.size())};
-    if (choice.layout == BvhLayout::Wide) {
-      std::vector<RgBvhQuad> quads = bvh::ToQuads(level->nodes);
-      rgMesh.node_offset = static_cast<rg_uint>(snap.bottomQuads.size());
-      rgMesh.node_count = static_cast<rg_uint>(quads.size());
-      snap.bottomQuads.insert(snap.bottomQuads.end(), quads.begin(), quads.end());
-    } else if (ordered) {
-      std::vector<RgBvhPair> pairs = bvh::ToPairs(level->nodes, false);
-      rgMesh.node_offset = static_cast<rg_uint>(snap.bottomPairs.size());
-      rgMesh.node_count = static_cast<rg_uint>(pairs.size());
-      snap.bottomPairs.insert(snap.bottomPairs.end(), pairs.begin(), pairs.end());
-    } else {
-      rgMesh.node_offset = static_cast<rg_uint>(snap.bottomNodes.size());
-      rgMesh.node_count = static_cast<rg_uint>(level->nodes.size());
-      snap.bottomNodes.insert(snap.bottomNodes.end(), level->nodes.begin(), level->nodes.end());
-    }
-    snap.meshes.push_back(rgMesh);
-    snap.triangles.insert(snap.triangles.end(), level->triangles.begin(), level->triangles.end());
-    stats.leaves += level->leaves;
-    stats.maxDepth = std::max(stats.maxDepth, level->maxDepth);
-    stats.skippedDegenerate += level->skippedDegenerate;
-    stats.skippedNonFinite += level->skippedNonFinite;
-    stats.skippedOutOfRange += level->skippedOutOfRange;
-    if (references > 0)
-      stats.bottomSahCost +=
-          level->sahCost * static_cast<double>(level->triangles.size()) / static_cast<double>(references);
-  }
-  stats.bottomNodes = choice.layout == BvhLayout::Wide ? snap.bottomQuads.size()
-                                             : (ordered ? snap.bottomPairs.size() : snap.bottomNodes.size());
-  stats.triangles = distinctTriangles;
-  stats.references = snap.triangles.size();
-
-  const std::vector<Triangle>& sceneTriangles = scene.Triangles();
-  snap.faces.resize(sceneTriangles.size());
-  for (size_t i = 0; i < sceneTriangles.size(); ++i) {
-    const Triangle& t = sceneTriangles[i];
-    snap.faces[i] = RgFace{t.n[0], t.n[1], t.n[2], t.material};
-  }
-  const std::vector<Vec3>& normals = scene.Normals();
-  snap.normals.resize(normals.size() * 4);
-  for (size_t i = 0; i < normals.size(); ++i) {
-    snap.normals[4 * i + 0] = normals[i].x;
-    snap.normals[4 * i + 1] = normals[i].y;
-    snap.normals[4 * i + 2] = normals[i].z;
-    snap.normals[4 * i + 3] = 0.0f;
-  }
-  snap.geometryId = NewContentId();
-  m_state = std::move(state);
+    snap.geometryId = NewContentId();
+    m_state = std::move(state);
   }
 
   if (topChanged) {
-  const LevelState& state = *m_state;
-  if (!geometryChanged) snap.bounds = scene.WorldBounds();
-  std::vector<Bounds> instanceBounds(instances.size() + (state.merged ? 1 : 0));
-  bool transformed = false;
-  snap.instances.clear();
-  snap.topCond = 0.0f;
-  snap.topExtent = 0.0f;
-  snap.instances.reserve(instanceBounds.size());
-  for (size_t i = 0; i < instances.size(); ++i) {
-    const Instance& inst = instances[i];
-    Mat4 inverse;
-    if (!inst.transform.InverseAffine(inverse))
-      throw Error(fmt::format("instance {} ('{}') has a singular transform", i, inst.name));
-    RgInstance rgInst{};
-    std::copy(inverse.m.begin(), inverse.m.begin() + 12, rgInst.w2o);
-    std::copy(inst.transform.m.begin(), inst.transform.m.begin() + 12, rgInst.o2w);
-    rgInst.mesh = inst.mesh;
-    rgInst.flags = inst.transform.IsIdentity() ? RG_INSTANCE_IDENTITY : 0u;
-    if (!inst.transform.IsIdentity()) {  // the top level's margin for object-space rounding (rg_top_slack)
-      auto rowNorm = [](const Mat4& m) {
-        double worst = 0.0;
-        for (int r = 0; r < 3; ++r)
-          worst = std::max(worst, double(std::fabs(m(r, 0))) + std::fabs(m(r, 1)) + std::fabs(m(r, 2)));
-        return worst;
-      };
-      const double cond = rowNorm(inst.transform) * rowNorm(inverse);
-      snap.topCond = static_cast<float>(std::min<double>(std::max<double>(snap.topCond, cond), 1e30));
-      for (int r = 0; r < 3; ++r) snap.topExtent = std::max(snap.topExtent, std::fabs(inst.transform(r, 3)));
-      transformed = true;
+    const LevelState& state = *m_state;
+    if (!geometryChanged) snap.bounds = scene.WorldBounds();
+    std::vector<Bounds> instanceBounds(instances.size() + (state.merged ? 1 : 0));
+    bool transformed = false;
+    snap.instances.clear();
+    snap.topCond = 0.0f;
+    snap.topExtent = 0.0f;
+    snap.instances.reserve(instanceBounds.size());
+    for (size_t i = 0; i < instances.size(); ++i) {
+      const Instance& inst = instances[i];
+      Mat4 inverse;
+      if (!inst.transform.InverseAffine(inverse))
+        throw Error(fmt::format("instance {} ('{}') has a singular transform", i, inst.name));
+      RgInstance rgInst{};
+      std::copy(inverse.m.begin(), inverse.m.begin() + 12, rgInst.w2o);
+      std::copy(inst.transform.m.begin(), inst.transform.m.begin() + 12, rgInst.o2w);
+      rgInst.mesh = inst.mesh;
+      rgInst.flags = inst.transform.IsIdentity() ? RG_INSTANCE_IDENTITY : 0u;
+      if (!inst.transform.IsIdentity()) {  // the top level's margin for object-space rounding (rg_top_slack)
+        auto rowNorm = [](const Mat4& m) {
+          double worst = 0.0;
+          for (int r = 0; r < 3; ++r)
+            worst = std::max(worst, double(std::fabs(m(r, 0))) + std::fabs(m(r, 1)) + std::fabs(m(r, 2)));
+          return worst;
+        };
+        const double cond = rowNorm(inst.transform) * rowNorm(inverse);
+        snap.topCond = static_cast<float>(std::min<double>(std::max<double>(snap.topCond, cond), 1e30));
+        for (int r = 0; r < 3; ++r) snap.topExtent = std::max(snap.topExtent, std::fabs(inst.transform(r, 3)));
+        transformed = true;
+      }
+      snap.instances.push_back(rgInst);
+      // Merged instances are reached through the merged one; they stay for shading.
+      const CachedMesh* level = state.levels[inst.mesh].get();
+      if (level && !level->level.triangles.empty())
+        instanceBounds[i] = TransformBounds(level->level.bounds, inst.transform);
     }
-    snap.instances.push_back(rgInst);
-    // Merged instances are reached through the merged one; they stay for shading.
-    const CachedMesh* level = state.levels[inst.mesh].get();
-    if (level && !level->level.triangles.empty())
-      instanceBounds[i] = TransformBounds(level->level.bounds, inst.transform);
-  }
-  if (state.merged) {
-    RgInstance group{};
-    const Mat4 identity;
-    std::copy(identity.m.begin(), identity.m.begin() + 12, group.w2o);
-    std::copy(identity.m.begin(), identity.m.begin() + 12, group.o2w);
-    group.mesh = static_cast<rg_uint>(meshes.size());
-    group.flags = RG_INSTANCE_IDENTITY | RG_INSTANCE_MERGED;
-    snap.instances.push_back(group);
-    if (!state.merged->level.triangles.empty()) instanceBounds.back() = state.merged->level.bounds;
-  }
-  if (transformed)  // the top level's boxes: rg_top_pad bounds |t dir| by them
-    for (const Bounds& b : instanceBounds)
-      if (b.Valid())
-        for (float c : {b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z})
-          snap.topExtent = std::max(snap.topExtent, std::fabs(c));
-  const auto topStart = Clock::now();
-  bvh::TopLevel top = sah ? bvh::BuildTopLevelSah(instanceBounds) : bvh::BuildTopLevelPaper(instanceBounds);
-  snap.topPairs.clear();
-  snap.topNodes.clear();
-  if (ordered) snap.topPairs = bvh::ToPairs(top.nodes, true);
-  building += Clock::now() - topStart;
-  if (!ordered) snap.topNodes = std::move(top.nodes);
-  stats.topRebuilt = 1;
-  stats.topNodes = ordered ? snap.topPairs.size() : snap.topNodes.size();
-  stats.topSahCost = top.sahCost;
-  if (!sah) {
-    stats.leaves = top.leaves;
-    stats.maxDepth = top.maxDepth;
-  }
-  snap.topId = NewContentId();
+    if (state.merged) {
+      RgInstance group{};
+      const Mat4 identity;
+      std::copy(identity.m.begin(), identity.m.begin() + 12, group.w2o);
+      std::copy(identity.m.begin(), identity.m.begin() + 12, group.o2w);
+      group.mesh = static_cast<rg_uint>(meshes.size());
+      group.flags = RG_INSTANCE_IDENTITY | RG_INSTANCE_MERGED;
+      snap.instances.push_back(group);
+      if (!state.merged->level.triangles.empty()) instanceBounds.back() = state.merged->level.bounds;
+    }
+    if (transformed)  // the top level's boxes: rg_top_pad bounds |t dir| by them
+      for (const Bounds& b : instanceBounds)
+        if (b.Valid())
+          for (float c : {b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z})
+            snap.topExtent = std::max(snap.topExtent, std::fabs(c));
+    const auto topStart = Clock::now();
+    bvh::TopLevel top = sah ? bvh::BuildTopLevelSah(instanceBounds) : bvh::BuildTopLevelPaper(instanceBounds);
+    snap.topPairs.clear();
+    snap.topNodes.clear();
+    if (ordered) snap.topPairs = bvh::ToPairs(top.nodes, true);
+    building += Clock::now() - topStart;
+    if (!ordered) snap.topNodes = std::move(top.nodes);
+    stats.topRebuilt = 1;
+    stats.topNodes = ordered ? snap.topPairs.size() : snap.topNodes.size();
+    stats.topSahCost = top.sahCost;
+    if (!sah) {
+      stats.leaves = top.leaves;
+      stats.maxDepth = top.maxDepth;
+    }
+    snap.topId = NewContentId();
   }
   stats.buildMs = std::chrono::duration<double, std::milli>(building).count();
 
